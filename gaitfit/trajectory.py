@@ -17,7 +17,7 @@ from typing import Literal
 
 import equinox as eqx
 import numpy as np
-from jaxtyping import Array, Float
+from jaxtyping import Float
 
 from .errors import GaitfitError
 
@@ -78,9 +78,7 @@ class Trajectory(eqx.Module):
                 f"trajectory has {pos.shape[1]} joint columns but {len(self.joints)} names"
             )
         if self.times.shape != (pos.shape[0],):
-            raise GaitfitError(
-                f"trajectory has {pos.shape[0]} frames but {self.times.shape} times"
-            )
+            raise GaitfitError(f"trajectory has {pos.shape[0]} frames but {self.times.shape} times")
         if self.coords not in ("world", "image"):
             raise GaitfitError(f"coords must be 'world' or 'image', got {self.coords!r}")
 
