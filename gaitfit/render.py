@@ -19,8 +19,9 @@ schedule), the ``mask`` preset, random drops (``drop``), and the dot lying in th
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from scipy.special import erf

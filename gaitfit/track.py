@@ -26,8 +26,10 @@ detections, a few numbers per dot, are kept):
 from __future__ import annotations
 
 import sys
+import warnings
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Iterable, Iterator, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -141,6 +143,48 @@ def _fit_two(img, x0, y0, x1, y1, bg, sigma, iters=12):
     return np.array([[p[0], p[1]], [p[3], p[4]]]), p[[2, 5]]
 
 
+def _split_pair(img, box, bg, threshold, sigma, amp, med_amp):
+    """Two dots in one component: ``(points (2, 2), amplitudes (2,))`` or ``None``.
+
+    Initial guesses are the two highest local maxima, or (one maximum but twice the
+    brightness) the ends of the component's principal axis; then a two-Gaussian fit.
+    """
+    from scipy.ndimage import maximum_filter
+
+    x0, y0, ww, hh = box
+    h, w = img.shape
+    m = 2
+    c0, r0 = max(x0 - m, 0), max(y0 - m, 0)
+    c1, r1 = min(x0 + ww + m, w), min(y0 + hh + m, h)
+    sub = img[r0:r1, c0:c1].astype(np.float64) - bg
+    pk = (sub == maximum_filter(sub, size=3)) & (sub > threshold)
+    rr, cc = np.nonzero(pk)
+    if len(rr) >= 2:
+        order = np.argsort(-sub[rr, cc])[:2]
+        (ya, yb), (xa, xb) = rr[order] + r0, cc[order] + c0
+        if np.hypot(xa - xb, ya - yb) < 2.0 and amp < 1.45 * med_amp:
+            return None
+    elif amp > 1.45 * med_amp:
+        rr, cc = np.nonzero(sub > threshold)
+        v = sub[rr, cc]
+        cov = np.cov(np.stack([cc, rr]).astype(float), aweights=np.maximum(v, 1e-6))
+        evals, evecs = np.linalg.eigh(cov)
+        d = np.sqrt(max(evals[1] - evals[0], 0.0)) + 0.5
+        u = evecs[:, 1]
+        xm = (cc * v).sum() / v.sum() + c0
+        ym = (rr * v).sum() / v.sum() + r0
+        xa, ya, xb, yb = xm - d * u[0], ym - d * u[1], xm + d * u[0], ym + d * u[1]
+    else:
+        return None
+    p2, a2 = _fit_two(img, xa, ya, xb, yb, bg, sigma)
+    if not (np.all(np.isfinite(p2)) and np.all(a2 > 0.3 * med_amp)):
+        return None
+    inside = (p2[:, 0] > x0 - 2) & (p2[:, 0] < x0 + ww + 1) & (p2[:, 1] > y0 - 2)
+    if not np.all(inside & (p2[:, 1] < y0 + hh + 1)):
+        return None
+    return p2, a2
+
+
 def detect(
     frame,
     *,
@@ -207,29 +251,20 @@ def detect(
     ok = amp > 0.3 * med_amp
     pts = [np.stack([x[ok], y[ok]], 1)]
     amps = [amp[ok]]
-    # merged pairs: large area and bright; split by a two-Gaussian fit
-    merged = ok & (ar > 1.5 * med_area) & (amp > 1.2 * med_amp) & (ok.sum() >= 3)
+    # merged pairs (wrists passing hips, crossing ankles): a large or bright component
+    merged = ok & ((ar > 1.25 * med_area) | (amp > 1.45 * med_amp)) & (ok.sum() >= 3)
     if merged.any():
         keep_pts = ~merged[ok]
         pts = [pts[0][keep_pts]]
         amps = [amps[0][keep_pts]]
         for k in np.nonzero(merged)[0]:
-            x0_, y0_, ww, hh = boxes[k].astype(int)
-            rr, cc = np.nonzero(bw[y0_ : y0_ + hh, x0_ : x0_ + ww])
-            v = img[rr + y0_, cc + x0_].astype(float) - bg
-            cov = np.cov(np.stack([cc, rr]), aweights=np.maximum(v, 1e-6))
-            evals, evecs = np.linalg.eigh(cov)
-            d = np.sqrt(max(evals[1] - evals[0], 0.0)) + 0.5
-            u = evecs[:, 1]
-            p2, a2 = _fit_two(
-                img, x[k] - d * u[0], y[k] - d * u[1], x[k] + d * u[0], y[k] + d * u[1], bg, sig0
-            )
-            if np.all(np.isfinite(p2)) and np.all(a2 > 0.3 * med_amp):
-                pts.append(p2)
-                amps.append(a2)
-            else:
+            split = _split_pair(img, boxes[k].astype(int), bg, threshold, sig0, amp[k], med_amp)
+            if split is None:
                 pts.append(np.array([[x[k], y[k]]]))
                 amps.append(amp[k : k + 1])
+            else:
+                pts.append(split[0])
+                amps.append(split[1])
     out = np.concatenate(pts) if pts else empty
     if return_info:
         info.update(amplitude=np.concatenate(amps), sigma=sig0)
@@ -246,8 +281,16 @@ class _Linker:
     Distances in px.
     """
 
-    def __init__(self, *, max_gap: int = 4, gate: float = 6.0, gate_new: float = 20.0):
+    def __init__(
+        self,
+        *,
+        max_gap: int = 4,
+        gate: float = 6.0,
+        gate_new: float = 20.0,
+        ambiguity: float = 1.5,
+    ):
         self.max_gap, self.gate, self.gate_new = int(max_gap), float(gate), float(gate_new)
+        self.ambiguity = float(ambiguity)
         self.pos = np.zeros((0, 2))
         self.vel = np.zeros((0, 2))
         self.last = np.zeros(0, int)
@@ -262,6 +305,7 @@ class _Linker:
         self.last, self.nseen, self.ids = self.last[alive], self.nseen[alive], self.ids[alive]
         n, m = len(dets), len(self.pos)
         out = np.full(n, -1, int)
+        self.alt = np.full(n, -1, int)
         if n and m:
             gap = (t - self.last).astype(float)
             pred = self.pos + self.vel * gap[:, None]
@@ -276,15 +320,24 @@ class _Linker:
             ok = c[r, k] < big
             r, k = r[ok], k[ok]
             refused = []
-            for tr, di in zip(r, k):
+            matched = np.zeros(m, bool)
+            matched[r] = True
+            for tr, di in zip(r, k, strict=True):
                 c1 = cost[tr, di]
                 others_d = np.delete(cost[tr], di)
                 others_t = np.delete(cost[:, di], tr)
                 c2 = min(others_d.min(initial=np.inf), others_t.min(initial=np.inf))
-                if c2 < c1 + 1.5 and c1 > 0.5 * self.gate:
-                    refused.append(tr)  # ambiguous: end this track, start a new one
+                if c2 < c1 + self.ambiguity:
+                    # ambiguous (another dot or track nearly as close): end the track
+                    # rather than risk a swap; the dot starts a new tracklet
+                    refused.append(tr)
                     continue
                 out[di] = self.ids[tr]
+                # another live track that found no dot but predicted this one: recorded,
+                # so that labelling can give the dot to the nearer-side joint
+                rival = np.nonzero(~matched & (cost[:, di] < c1 + 4.0))[0]
+                if rival.size:
+                    self.alt[di] = self.ids[rival[np.argmin(cost[rival, di])]]
                 newv = (dets[di] - self.pos[tr]) / gap[tr]
                 self.vel[tr] = newv if self.nseen[tr] < 2 else 0.7 * newv + 0.3 * self.vel[tr]
                 self.pos[tr] = dets[di]
@@ -368,7 +421,9 @@ def _align_cost(D, T, cap):
         dn = np.take_along_axis(d, nn[..., None, :], axis=-2)[..., 0, :]
         w = dn < cap
         resw = np.where(w[..., None], res, np.nan)
-        upd = np.nanmedian(resw, axis=-2) if w.any() else np.zeros_like(shift)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            upd = np.nanmedian(resw, axis=-2) if w.any() else np.zeros_like(shift)
         shift = shift + np.where(np.isfinite(upd), upd, 0.0)
     Tt = T + shift[..., None, :]
     d = np.minimum(np.linalg.norm(Tt[..., :, None, :] - D[None, :, :], axis=-1), cap)
@@ -558,17 +613,22 @@ def _assign(votes, lengths, ids, n_frames):
             span[i, 0] = np.minimum(span[i, 0], t)
             span[i, 1] = np.maximum(span[i, 1], t)
     occ = np.zeros((n_frames, 13), bool)
+    tt = np.concatenate([np.full(len(i), t) for t, i in enumerate(ids)] + [np.zeros(0, int)])
+    kk = np.concatenate(list(ids) + [np.zeros(0, int)]).astype(int)
+    order_k = np.argsort(kk, kind="stable")
+    bounds = np.searchsorted(kk[order_k], np.arange(nid + 1))
+    frames_of = [tt[order_k[bounds[k] : bounds[k + 1]]] for k in range(nid)]
     labels = {}
     cand = np.argwhere(votes >= np.maximum(2.0, 0.5 * lengths[:, None]))
     order = np.argsort(-votes[cand[:, 0], cand[:, 1]], kind="stable")
     good = np.zeros(13)
     for k, j in cand[order]:
-        if k in labels or lengths[k] < 3:
+        if k in labels or lengths[k] < 2 or (lengths[k] == 2 and votes[k, j] < 2):
             continue
-        a, b = span[k]
-        if occ[a : b + 1, j].any():
+        fr = frames_of[k]
+        if occ[fr, j].any():
             continue
-        occ[a : b + 1, j] = True
+        occ[fr, j] = True
         labels[int(k)] = int(j)
         good[j] += votes[k, j]
     tot = np.zeros(13)
@@ -595,11 +655,12 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
     if not (np.isfinite(fps) and fps > 0):
         raise GaitfitError(f"fps must be a positive number, got {fps}")
     lk = _Linker()
-    dets, ids = [], []
+    dets, ids, alts = [], [], []
     for t, fr in enumerate(frames):
         d = detect(fr, sigma=sigma)
         dets.append(d)
         ids.append(lk.step(t, d))
+        alts.append(lk.alt)
     n = len(dets)
     if n == 0:
         raise GaitfitError("the video has no frames; check the file")
@@ -614,14 +675,20 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
             "needs at least 5 visible joints to be labelled"
         )
     labels, conf, az, period = label_tracks(dets, ids, fps=fps)
+    c = np.cos(np.deg2rad(az))
+    far = "l_" if c > 0.3 else ("r_" if c < -0.3 else None)
     pos = np.full((n, 13, 2), np.nan)
     for t in range(n):
         if len(ids[t]) == 0:
             continue
         for di, k in enumerate(ids[t]):
             j = labels.get(int(k))
-            if j is not None:
-                pos[t, j] = dets[t][di]
+            if j is None:
+                continue
+            ja = labels.get(int(alts[t][di]), -1)
+            if far and ja == _MIRROR[j] and JOINTS[j].startswith(far):
+                j = ja  # one dot where two were predicted: the far one is the hidden one
+            pos[t, j] = dets[t][di]
     traj = Trajectory.from_array(pos, fps=float(fps), units="px", coords="image")
     nt = int(np.any(np.isfinite(pos[..., 0]), axis=0).sum())
     return TrackResult(
