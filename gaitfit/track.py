@@ -26,7 +26,6 @@ detections, a few numbers per dot, are kept):
 from __future__ import annotations
 
 import sys
-import warnings
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import NamedTuple
@@ -420,10 +419,8 @@ def _align_cost(D, T, cap):
         res = D - np.take_along_axis(Tt, nn[..., None], axis=-2)  # (..., n, 2)
         dn = np.take_along_axis(d, nn[..., None, :], axis=-2)[..., 0, :]
         w = dn < cap
-        resw = np.where(w[..., None], res, np.nan)
-        with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            upd = np.nanmedian(resw, axis=-2) if w.any() else np.zeros_like(shift)
+        wf = w[..., None].astype(float)
+        upd = (wf * res).sum(axis=-2) / np.maximum(wf.sum(axis=-2), 1.0)  # trimmed mean
         shift = shift + np.where(np.isfinite(upd), upd, 0.0)
     Tt = T + shift[..., None, :]
     d = np.minimum(np.linalg.norm(Tt[..., :, None, :] - D[None, :, :], axis=-1), cap)
