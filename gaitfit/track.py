@@ -405,6 +405,18 @@ def _template2d(az_deg: float) -> np.ndarray:
     return np.stack([t3 @ r, t3 @ d], axis=-1)
 
 
+def _masked_median(v, w):
+    """Median over axis -2 of ``v (..., n, 2)`` where ``w (..., n)``; 0 where none."""
+    vs = np.sort(np.where(w[..., None], v, np.nan), axis=-2)  # NaN sort last
+    k = w.sum(axis=-1)
+    lo = np.maximum((k - 1) // 2, 0)[..., None, None]
+    hi = np.maximum(k // 2, 0)[..., None, None]
+    lo = np.broadcast_to(lo, vs.shape[:-2] + (1, 2))
+    hi = np.broadcast_to(hi, vs.shape[:-2] + (1, 2))
+    med = 0.5 * (np.take_along_axis(vs, lo, -2) + np.take_along_axis(vs, hi, -2))[..., 0, :]
+    return np.where((k > 0)[..., None], med, 0.0)
+
+
 def _align_cost(D, T, cap):
     """Chamfer cost of detections ``D (n, 2)`` against templates ``T (..., 13, 2)``.
 
@@ -419,8 +431,7 @@ def _align_cost(D, T, cap):
         res = D - np.take_along_axis(Tt, nn[..., None], axis=-2)  # (..., n, 2)
         dn = np.take_along_axis(d, nn[..., None, :], axis=-2)[..., 0, :]
         w = dn < cap
-        wf = w[..., None].astype(float)
-        upd = (wf * res).sum(axis=-2) / np.maximum(wf.sum(axis=-2), 1.0)  # trimmed mean
+        upd = _masked_median(res, w)
         shift = shift + np.where(np.isfinite(upd), upd, 0.0)
     Tt = T + shift[..., None, :]
     d = np.minimum(np.linalg.norm(Tt[..., :, None, :] - D[None, :, :], axis=-1), cap)

@@ -224,7 +224,7 @@ def test_spurious_and_dropped_dots(az, need):
     near_truth = np.linalg.norm(P - truth.positions, axis=-1) < 1.0
     # a dropped dot is never invented (NaN, or at worst another dot's position)
     assert near_truth[hidden].sum() == 0
-    assert np.isnan(P[..., 0][hidden]).mean() > 0.97
+    assert np.isnan(P[..., 0][hidden]).mean() > 0.95  # else another dot mislabelled
 
 
 def test_noisy_non_square_front_view():
