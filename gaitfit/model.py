@@ -66,6 +66,7 @@ from .trajectory import JOINTS, Trajectory
 
 __all__ = [
     "body_joints",
+    "joints_from_angles",
     "positions",
     "positions_at_phase",
     "synthesize",
@@ -96,18 +97,28 @@ def _rz(a):
     return jnp.array([[c, -s, z], [s, c, z], [z, z, o]])
 
 
+def _mm(A, B):
+    """3x3 @ 3x3 as broadcast-multiply-sum (XLA CPU is slow on batched tiny dots)."""
+    return jnp.sum(A[..., :, :, None] * B[..., None, :, :], axis=-2)
+
+
+def _mv(A, v):
+    """3x3 @ 3-vector as broadcast-multiply-sum."""
+    return jnp.sum(A * v[..., None, :], axis=-1)
+
+
 def torso_rotation(roll, yaw, pitch) -> Float[Array, "3 3"]:
     """Rotation of a torso circle from anatomical angles (radians).
 
     roll > 0 lifts the right side, yaw > 0 brings the right side forward, pitch > 0 tips
     the top forward.  ``R = R_yaw @ R_roll @ R_pitch``.
     """
-    return _ry(yaw) @ _rx(-roll) @ _rz(-pitch)
+    return _mm(_mm(_ry(yaw), _rx(-roll)), _rz(-pitch))
 
 
 def _limb_rotation(theta_x, theta_z) -> Float[Array, "3 3"]:
     """Table 3 rotation of a segment relative to its parent (radians, Table 3 signs)."""
-    return _rx(theta_x) @ _rz(-theta_z)
+    return _mm(_rx(theta_x), _rz(-theta_z))
 
 
 def rotation_angles(params: WalkerParams, phi) -> dict[str, Float[Array, "3"]]:
@@ -134,33 +145,35 @@ def limb_angles(params: WalkerParams, phi) -> Float[Array, "8 2"]:
     return c @ basis
 
 
-def body_joints(params: WalkerParams, phi) -> Float[Array, "13 3"]:
-    """The 13 joints at gait phase ``phi`` relative to Cm at rest (torso units, no
-    forward progression, no bounce), body world axes."""
-    s_w, h_w = params.shoulder_width, params.hip_width
+def joints_from_angles(
+    shoulder_width, hip_width, shoulder_ang, hip_ang, limb_ang, segment_lengths, head_offset
+) -> Float[Array, "13 3"]:
+    """The 13 joints relative to Cm from the per-frame angles (all radians).
+
+    ``shoulder_ang``/``hip_ang``: (roll, yaw, pitch); ``limb_ang``: ``(8, 2)`` Table 3
+    (x, z) angles with Table 3's signs.  Pure function of per-frame quantities; the fitter
+    differentiates it once per frame (see :mod:`gaitfit.fit`).
+    """
+    s_w, h_w = shoulder_width, hip_width
     t_s = s_w / (s_w + h_w)
     t_h = h_w / (s_w + h_w)
-    ang = rotation_angles(params, phi)
-    sa = jnp.deg2rad(ang["shoulder"])
-    ha = jnp.deg2rad(ang["hip"])
-    Rs = torso_rotation(sa[0], sa[1], sa[2])
-    Rh = torso_rotation(ha[0], ha[1], ha[2])
+    Rs = torso_rotation(shoulder_ang[0], shoulder_ang[1], shoulder_ang[2])
+    Rh = torso_rotation(hip_ang[0], hip_ang[1], hip_ang[2])
     zero = jnp.zeros_like(t_s)
-    r_sho = Rs @ jnp.stack([zero, t_s, s_w / 2])
-    l_sho = Rs @ jnp.stack([zero, t_s, -s_w / 2])
-    head = Rs @ jnp.stack([params.head_offset[1], t_s + params.head_offset[0], zero])
-    r_hip = Rh @ jnp.stack([zero, -t_h, h_w / 2])
-    l_hip = Rh @ jnp.stack([zero, -t_h, -h_w / 2])
-
-    la = jnp.deg2rad(limb_angles(params, phi))
-    L_fem, L_tib, L_hum, L_uln = (params.segment_lengths[i] for i in range(4))
-    down = jnp.array([0.0, -1.0, 0.0])
+    r_sho = _mv(Rs, jnp.stack([zero, t_s, s_w / 2]))
+    l_sho = _mv(Rs, jnp.stack([zero, t_s, -s_w / 2]))
+    head = _mv(Rs, jnp.stack([head_offset[1], t_s + head_offset[0], zero]))
+    r_hip = _mv(Rh, jnp.stack([zero, -t_h, h_w / 2]))
+    l_hip = _mv(Rh, jnp.stack([zero, -t_h, -h_w / 2]))
+    la = limb_ang
+    L_fem, L_tib, L_hum, L_uln = (segment_lengths[i] for i in range(4))
 
     def chain(R_parent, root, i_prox, L_prox, L_dist):
-        Rp = R_parent @ _limb_rotation(la[i_prox, 0], la[i_prox, 1])
-        mid = root + L_prox * (Rp @ down)
-        Rd = Rp @ _limb_rotation(la[i_prox + 1, 0], la[i_prox + 1, 1])
-        end = mid + L_dist * (Rd @ down)
+        # the segment points along -y of its frame: R @ (0, -1, 0) = -R[:, 1]
+        Rp = _mm(R_parent, _limb_rotation(la[i_prox, 0], la[i_prox, 1]))
+        mid = root - L_prox * Rp[:, 1]
+        Rd = _mm(Rp, _limb_rotation(la[i_prox + 1, 0], la[i_prox + 1, 1]))
+        end = mid - L_dist * Rd[:, 1]
         return mid, end
 
     r_elb, r_wri = chain(Rs, r_sho, 0, L_hum, L_uln)
@@ -169,6 +182,21 @@ def body_joints(params: WalkerParams, phi) -> Float[Array, "13 3"]:
     l_kne, l_ank = chain(Rh, l_hip, 6, L_fem, L_tib)
     return jnp.stack(
         [head, r_sho, l_sho, r_elb, l_elb, r_wri, l_wri, r_hip, l_hip, r_kne, l_kne, r_ank, l_ank]
+    )
+
+
+def body_joints(params: WalkerParams, phi) -> Float[Array, "13 3"]:
+    """The 13 joints at gait phase ``phi`` relative to Cm at rest (torso units, no
+    forward progression, no bounce), body world axes."""
+    ang = rotation_angles(params, phi)
+    return joints_from_angles(
+        params.shoulder_width,
+        params.hip_width,
+        jnp.deg2rad(ang["shoulder"]),
+        jnp.deg2rad(ang["hip"]),
+        jnp.deg2rad(limb_angles(params, phi)),
+        params.segment_lengths,
+        params.head_offset,
     )
 
 

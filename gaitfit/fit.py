@@ -1,0 +1,1110 @@
+"""Inverse fit of the thesis's walker to a :class:`~gaitfit.Trajectory` by least squares.
+
+The forward model is :func:`gaitfit.model.body_joints` (torso circles about Cm, Table 2
+rotations, Table 3 limbs) placed in the data's frame:
+
+- 3D data: ``x_world(t) = A @ R_heading(theta(t)) @ (L * (body_joints(phi(t)) + osc(phi)))
+  + P(t)`` with ``A`` the detected up/lateral alignment times a fitted small tilt, a
+  heading ``theta(t)`` and a Cm path ``P(t)`` that are cubic B-splines in time (so curved
+  and start/stop walks work, and treadmill walks have a constant ``P``), ``L`` the torso
+  length in data units, and ``osc`` a small whole-body oscillation (vertical bounce at
+  twice the gait frequency, lateral sway and forward surge), a nuisance the thesis's
+  model lacks but real walkers have.
+- 2D data: orthographic camera with unknown azimuth, elevation, scale ``L`` (px per torso)
+  and a B-spline image path; image y points down.
+- ``phi(t) = phase + t / period``.
+
+Unknowns: widths (log), rotation amplitudes (x, y, z for shoulders and hips, signed),
+period (log), phase, the limb Fourier coefficients, segment lengths (log), head offset,
+torso length/scale (log), pose, path and heading.  Missing values (NaN) are masked.
+Solver: optimistix Levenberg-Marquardt on the whole parameter PyTree (measured against
+Gauss-Newton and dogleg in ``benchmarks/fit.py``), a pseudo-Huber robust loss after a
+first least-squares pass, and multi-start over the discrete ambiguities of 2D data.
+
+Uncertainty: ``cov = s^2 (J^T J)^-1`` from the *data* rows only (the weak priors that
+steady the limb parameters are left out, so they never make an index look identified),
+with ``s^2`` the residual variance inflated by the residuals' lag-1 autocorrelation (model
+misfit on real data is correlated in time); standard errors of Cm, torsion ratio and
+shoulder/hip ratio by the delta method.  An index whose standard error shows that the
+data cannot pin it down comes back ``None`` with a warning.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import lineax as lx
+import numpy as np
+import optimistix as optx
+from jax.flatten_util import ravel_pytree
+from scipy.interpolate import BSpline
+
+from ._kinematics import local_joints_and_jacobian
+from .camera import view_basis
+from .errors import GaitfitError, GaitfitWarning
+from .indices import estimate_period, up_vector
+from .model import _mm, _mv, _rz
+from .params import WalkerParams, table3_limb_coeffs
+from .trajectory import JOINT_INDEX, JOINTS, Trajectory
+
+__all__ = ["fit", "FitResult", "FitOptions"]
+
+_TWO_PI = 2.0 * np.pi
+_J = JOINT_INDEX
+_MAX_FRAMES = 1024
+_BUCKETS = (64, 96, 128, 192, 256, 384, 512, 768, 1024)
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """Fitting options (static).
+
+    Attributes:
+        robust: refit with a pseudo-Huber loss (scale 3 x the robust residual SD).
+        max_steps: Levenberg-Marquardt iteration cap per stage.
+        knot_cycles: B-spline knot spacing of the path and heading, in gait cycles.
+        prior_weight: strength of the weak priors on limb/segment parameters.
+        n_harmonics: limb Fourier harmonics fitted (<= 3).
+    """
+
+    robust: bool = True
+    max_steps: int = 200
+    solver: str = "lm"
+    knot_cycles: float = 2.0
+    prior_weight: float = 0.05
+    n_harmonics: int = 3
+    rtol: float = 1e-8
+    atol: float = 1e-8
+
+
+@dataclass
+class FitResult:
+    """Result of :func:`fit`.
+
+    ``params`` is the fitted :class:`WalkerParams` (torso units); ``indices`` maps names to
+    ``{"value": float|None, "stderr": float|None}``; rotations are nested per axis.
+    """
+
+    params: WalkerParams
+    indices: dict
+    covariance: np.ndarray
+    rms_residual: float
+    units: str
+    frames: int
+    iterations: int
+    converged: bool
+    warnings: list[str] = field(default_factory=list)
+    dim: int = 3
+    extra: dict = field(default_factory=dict)
+    predicted: np.ndarray | None = None
+
+    def to_json(self, input_name: str | None = None) -> dict:
+        """The result JSON of DESIGN.md."""
+        d = {"input": input_name}
+        for k in ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s", "cutting_torsion_deg"):
+            d[k] = self.indices[k]
+        d["shoulder_rotation_deg"] = self.indices["shoulder_rotation_deg"]
+        d["hip_rotation_deg"] = self.indices["hip_rotation_deg"]
+        d["fit"] = {
+            "converged": bool(self.converged),
+            "rms_residual": float(self.rms_residual),
+            "units": self.units,
+            "frames": int(self.frames),
+            "iterations": int(self.iterations),
+        }
+        d["warnings"] = list(self.warnings)
+        return d
+
+
+# ---------------------------------------------------------------------------------------
+# basis and data preparation (numpy, outside jit)
+def _bspline_basis(t: np.ndarray, n_intervals: int) -> np.ndarray:
+    t0, t1 = float(t.min()), float(t.max())
+    if t1 <= t0:
+        t1 = t0 + 1.0
+    k = 3
+    inner = np.linspace(t0, t1, n_intervals + 1)
+    knots = np.concatenate([[t0] * k, inner, [t1] * k])
+    tt = np.clip(t, t0, t1)
+    B = BSpline.design_matrix(tt, knots, k).toarray()
+    return B
+
+
+def _bucket(n: int) -> int:
+    for b in _BUCKETS:
+        if n <= b:
+            return b
+    return int(math.ceil(n / 256) * 256)
+
+
+def _rot_about_y(a):
+    c, s = jnp.cos(a), jnp.sin(a)
+    o, z = jnp.ones_like(a), jnp.zeros_like(a)
+    return jnp.stack(
+        [jnp.stack([c, z, s], -1), jnp.stack([z, o, z], -1), jnp.stack([-s, z, c], -1)], -2
+    )
+
+
+def _tilt(ax, az):
+    """Small tilt of the vertical: rotation about body x then z (radians)."""
+    cx, sx = jnp.cos(ax), jnp.sin(ax)
+    cz, sz = jnp.cos(az), jnp.sin(az)
+    Rx = jnp.array([[1.0, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    Rz = jnp.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1.0]])
+    return Rz @ Rx
+
+
+# ---------------------------------------------------------------------------------------
+# the forward model of the fit (pure JAX)
+def _walker(theta) -> WalkerParams:
+    return WalkerParams(
+        shoulder_width=jnp.exp(theta["log_s"]),
+        hip_width=jnp.exp(theta["log_h"]),
+        shoulder_rotation_deg=theta["rot_s"],
+        hip_rotation_deg=theta["rot_h"],
+        step=1.2,
+        period_s=jnp.exp(theta["log_T"]),
+        phase=theta["phase"],
+        bounce=0.0,
+        limb_deg=theta["limb"],
+        segment_lengths=jnp.exp(theta["log_seg"]),
+        head_offset=theta["head"],
+        torso_length=jnp.exp(theta["log_L"]),
+    )
+
+
+def _osc(theta, phi):
+    """Whole-body oscillation (torso units, body axes): sway at f, surge/bounce at 2f."""
+    c = theta["osc"]  # (3, 4): rows x, y, z; cols cos f, sin f, cos 2f, sin 2f
+    basis = jnp.stack(
+        [
+            jnp.cos(_TWO_PI * phi),
+            jnp.sin(_TWO_PI * phi),
+            jnp.cos(2 * _TWO_PI * phi),
+            jnp.sin(2 * _TWO_PI * phi),
+        ],
+        -1,
+    )
+    return basis @ c.T
+
+
+# Per-frame quantities z (the fitted parameters act on the joints only through these):
+# 0-2 shoulder (roll, yaw, pitch) rad | 3-5 hip | 6-21 limb (8 x (x, z)) rad | 22 s | 23 h
+# 24-27 segments | 28-29 head | 30-32 osc | 33 scale L | 3D: 34 heading, 35-36 tilt,
+# 37-39 path ; 2D: 34 azimuth deg, 35 elevation deg, 36-37 image path
+_NZ = {3: 40, 2: 38}
+
+
+def _frame_z(theta, data, dim):
+    """(T, nz) per-frame quantities from the parameter PyTree (cheap, vectorised)."""
+    t = data["t"]
+    n = t.shape[0]
+    phi = theta["phase"] + t / jnp.exp(theta["log_T"])
+    sn, cs = jnp.sin(_TWO_PI * phi), jnp.cos(_TWO_PI * phi)
+    rs, rh = jnp.deg2rad(theta["rot_s"]), jnp.deg2rad(theta["rot_h"])
+    # time courses of model.rotation_angles (kept in step with it by tests/test_fit.py)
+    sh = jnp.stack([-rs[0] * sn, -rs[1] * cs, rs[2] * sn**2], -1)
+    hp = jnp.stack([rh[0] * sn, rh[1] * cs, rh[2] * jnp.ones_like(phi)], -1)
+    c = theta["limb"]
+    k_max = (c.shape[-1] - 1) // 2
+    ks = jnp.arange(1, k_max + 1)
+    ang = _TWO_PI * phi[:, None] * ks[None, :]
+    basis = jnp.concatenate(
+        [jnp.ones((n, 1)), jnp.stack([jnp.cos(ang), jnp.sin(ang)], -1).reshape(n, -1)], -1
+    )
+    limb = jnp.deg2rad(basis @ c.reshape(16, -1).T)  # (T, 16) in (segment, axis) order
+
+    def rep(x):
+        x = jnp.atleast_1d(x)
+        return jnp.broadcast_to(x, (n, x.shape[0]))
+
+    cols = [
+        sh,
+        hp,
+        limb,
+        rep(jnp.exp(theta["log_s"])),
+        rep(jnp.exp(theta["log_h"])),
+        rep(jnp.exp(theta["log_seg"])),
+        rep(theta["head"]),
+        _osc(theta, phi),
+        rep(jnp.exp(theta["log_L"])),
+    ]
+    if dim == 3:
+        cols += [(data["B"] @ theta["heading"])[:, None], rep(theta["tilt"])]
+        cols += [data["B"] @ theta["path"]]
+    else:
+        cols += [rep(theta["az"]), rep(theta["el"]), data["B"] @ theta["path"]]
+    return jnp.concatenate(cols, -1)
+
+
+def _world3(z, R_align):
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 40)."""
+    X, Jl = local_joints_and_jacobian(z)
+    osc, L = z[30:33], z[33]
+    Xo = X + osc[None, :]
+    M = _mm(_mm(R_align, _tilt(z[35], z[36])), _rot_about_y(z[34]))
+    W = jnp.sum(M[None] * (L * Xo)[:, None, :], -1)  # (13, 3) before path
+    Jw_local = jnp.einsum("ij,njk->nik", M, Jl) * L  # (13, 3, 30)
+    J_osc = jnp.broadcast_to((M * L)[None], (13, 3, 3))
+    J_L = jnp.sum(M[None] * Xo[:, None, :], -1)[..., None]
+    w_head = _mv(_mm(R_align, _tilt(z[35], z[36])), jnp.array([0.0, 1.0, 0.0]))
+    w_ax = _mv(_mm(R_align, _rz(z[36])), jnp.array([1.0, 0.0, 0.0]))
+    w_az = R_align[:, 2]
+    J_rot = jnp.stack([jnp.cross(w, W) for w in (w_head, w_ax, w_az)], -1)
+    J_path = jnp.broadcast_to(jnp.eye(3)[None], (13, 3, 3))
+    J = jnp.concatenate([Jw_local, J_osc, J_L, J_rot, J_path], -1)
+    return W + z[37:40][None, :], J
+
+
+def _world2(z, R_align):
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 38)."""
+    del R_align
+    X, Jl = local_joints_and_jacobian(z)
+    osc, L = z[30:33], z[33]
+    Xo = X + osc[None, :]
+    (_, right, up), (_, dr_az, du_az), (_, dr_el, du_el) = (
+        view_basis(z[34], z[35]),
+        jax.jacfwd(lambda a: view_basis(a, z[35]))(z[34]),
+        jax.jacfwd(lambda e: view_basis(z[34], e))(z[35]),
+    )
+    P = jnp.stack([right, -up])  # (2, 3)
+    U = L * jnp.sum(P[None] * Xo[:, None, :], -1)  # (13, 2)
+    J_local = jnp.einsum("ij,njk->nik", P, Jl) * L
+    J_osc = jnp.broadcast_to((P * L)[None], (13, 2, 3))
+    J_L = jnp.sum(P[None] * Xo[:, None, :], -1)[..., None]
+    J_az = (L * jnp.stack([Xo @ dr_az, -(Xo @ du_az)], -1))[..., None]
+    J_el = (L * jnp.stack([Xo @ dr_el, -(Xo @ du_el)], -1))[..., None]
+    J_path = jnp.broadcast_to(jnp.eye(2)[None], (13, 2, 2))
+    J = jnp.concatenate([J_local, J_osc, J_L, J_az, J_el, J_path], -1)
+    return U + z[36:38][None, :], J
+
+
+def _make_G(world):
+    """Vectorised frame model with a JVP from the analytic per-frame Jacobian.
+
+    optimistix materialises the Jacobian by vmapping this JVP over the parameter basis;
+    the per-frame Jacobian does not depend on the tangent, so it is computed once per
+    evaluation and each tangent costs one small contraction.
+    """
+
+    @jax.custom_jvp
+    def G(Z, R_align):
+        return jax.vmap(lambda z: world(z, R_align)[0])(Z)
+
+    @G.defjvp
+    def G_jvp(primals, tangents):
+        Z, R_align = primals
+        dZ, _ = tangents
+        y, Jz = jax.vmap(lambda z: world(z, R_align))(Z)
+        return y, jnp.einsum("tjdk,tk->tjd", Jz, dZ)
+
+    return G
+
+
+_G3 = _make_G(_world3)
+_G2 = _make_G(_world2)
+
+
+def _predict(theta, data):
+    dim = data["obs"].shape[-1]
+    Z = _frame_z(theta, data, dim)
+    G = _G3 if dim == 3 else _G2
+    return G(Z, data["R_align"])
+
+
+def _predict_and_jac(theta, data):
+    """Predicted joints (T, 13, D) and their Jacobian (T, 13, D, P) w.r.t. the flat
+    parameter vector (in ``ravel_pytree`` order)."""
+    dim = data["obs"].shape[-1]
+    world = _world3 if dim == 3 else _world2
+    flat, unravel = ravel_pytree(theta)
+    Z = _frame_z(theta, data, dim)
+    dZ = jax.jacfwd(lambda x: _frame_z(unravel(x), data, dim))(flat)  # (T, nz, P)
+    y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)
+    return y, jnp.einsum("tjdk,tkp->tjdp", Jz, dZ)
+
+
+def _prior_residuals(theta, prior):
+    w = prior["w"]
+    r_limb = (theta["limb"] - prior["limb"]) / 30.0 * prior["limb_scale"]
+    r_seg = (theta["log_seg"] - prior["log_seg"]) / 0.3
+    r_head = (theta["head"] - prior["head"]) / 0.3
+    r_osc = theta["osc"].reshape(-1) / 0.3
+    r_tilt = theta["tilt"] / 0.5
+    return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt])
+
+
+def _pseudo_huber(r, delta):
+    # residual whose square is 2 * delta^2 (sqrt(1 + (r/delta)^2) - 1)
+    a = r / delta
+    return jnp.sign(r) * delta * jnp.sqrt(2.0 * (jnp.sqrt(1.0 + a * a) - 1.0) + 1e-300)
+
+
+def _data_residuals(theta, data):
+    pred = _predict(theta, data)
+    r = (pred - data["obs"]) * data["w"][..., None] / data["unit"]
+    return r.reshape(-1)
+
+
+def _residuals(theta, args):
+    data, prior, delta = args
+    r = _data_residuals(theta, data)
+    r = jnp.where(delta > 0, _pseudo_huber(r, jnp.maximum(delta, 1e-12)), r)
+    return jnp.concatenate([r, _prior_residuals(theta, prior)])
+
+
+_LINEAR_SOLVERS = {"qr": lx.QR, "normal": lambda: lx.Normal(lx.Cholesky())}
+
+
+def _pseudo_huber_and_slope(r, delta):
+    a = r / delta
+    q = jnp.sqrt(1.0 + a * a)
+    v = jnp.sqrt(2.0 * (q - 1.0) + 1e-300)
+    rr = jnp.sign(r) * delta * v
+    # d rr / d r = a / (q v) * sign(r) ... = 1 / (q * sqrt(2 (q-1)) / |a|); -> 1 at r = 0
+    slope = jnp.where(jnp.abs(a) < 1e-6, 1.0, jnp.abs(a) / (q * jnp.maximum(v, 1e-300)))
+    return rr, slope
+
+
+def _resid_and_jac(theta, data, prior, delta):
+    """Stacked residuals and their Jacobian w.r.t. the flat parameter vector."""
+    y, Jy = _predict_and_jac(theta, data)
+    wt = (data["w"] / data["unit"])[..., None]
+    r = ((y - data["obs"]) * wt).reshape(-1)
+    J = (Jy * wt[..., None]).reshape(r.shape[0], -1)
+    rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
+    robust = delta > 0
+    r = jnp.where(robust, rr, r)
+    J = jnp.where(robust, J * slope[:, None], J)
+    flat, unravel = ravel_pytree(theta)
+    pr = _prior_residuals(theta, prior)
+    Jp = jax.jacfwd(lambda x: _prior_residuals(unravel(x), prior))(flat)
+    return jnp.concatenate([r, pr]), jnp.concatenate([J, Jp], 0)
+
+
+@eqx.filter_jit
+def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
+    """Levenberg-Marquardt (Nielsen's damping update) with the analytic Jacobian and
+    Cholesky solves of the damped normal equations.
+
+    The residual/Jacobian evaluation is traced once (inside a ``lax.cond`` that runs it
+    only after an accepted step), which keeps the compile short.  Returns
+    ``(theta, steps, converged, data_residuals, J)``; ``J``'s first rows are the data
+    residuals' Jacobian (used for the covariance).
+    """
+    x0, unravel = ravel_pytree(theta0)
+    n_r = data["obs"].size + _prior_residuals(theta0, prior).size
+    p = x0.size
+
+    def rj(x):
+        return _resid_and_jac(unravel(x), data, prior, delta)
+
+    def resid(x):
+        return _residuals(unravel(x), (data, prior, delta))
+
+    state = (
+        x0,
+        jnp.zeros(n_r),
+        jnp.zeros((n_r, p)),
+        jnp.asarray(jnp.inf),
+        jnp.asarray(1e-3),
+        jnp.asarray(2.0),
+        0,
+        False,
+        True,
+    )
+
+    def cond(s):
+        return (s[6] < max_steps) & (~s[7])
+
+    def body(s):
+        x, r, J, cost, lam, nu, it, _, need = s
+        r, J = jax.lax.cond(need, lambda: rj(x), lambda: (r, J))
+        cost = jnp.where(need, jnp.sum(r**2), cost)
+        g = J.T @ r
+        H = J.T @ J
+        d = jnp.maximum(jnp.diag(H), 1e-12 * jnp.max(jnp.diag(H)) + 1e-300)
+        L = jnp.linalg.cholesky(H + lam * jnp.diag(d))
+        step = -jax.scipy.linalg.cho_solve((L, True), g)
+        step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
+        x_new = x + step
+        cost_new = jnp.sum(resid(x_new) ** 2)
+        pred = -(2.0 * step @ g + step @ (H @ step))
+        rho = (cost - cost_new) / jnp.maximum(pred, 1e-300)
+        ok = jnp.isfinite(cost_new) & (cost_new < cost)
+        lam_new = jnp.where(
+            ok, lam * jnp.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), lam * nu
+        )
+        nu_new = jnp.where(ok, 2.0, 2.0 * nu)
+        small_step = jnp.linalg.norm(step) <= rtol * (jnp.linalg.norm(x) + rtol)
+        small_gain = ok & ((cost - cost_new) <= atol * jnp.maximum(cost, 1e-300))
+        done = small_step | small_gain | (lam_new > 1e16)
+        x_out = jnp.where(ok, x_new, x)
+        cost_out = jnp.where(ok, cost_new, cost)
+        return (x_out, r, J, cost_out, lam_new, nu_new, it + 1, done, ok)
+
+    x, r, J, cost, lam, nu, it, done, need = jax.lax.while_loop(cond, body, state)
+    # residuals and Jacobian at the final point (one more evaluation if the last step moved)
+    r, J = jax.lax.cond(need, lambda: rj(x), lambda: (r, J))
+    th = unravel(x)
+    return th, it, done, _data_residuals(th, data), J
+
+
+@eqx.filter_jit
+def _solve_optx(theta0, data, prior, delta, max_steps, rtol, atol):
+    """The same problem through optimistix's Levenberg-Marquardt (for cross-checks and
+    the benchmark's solver comparison)."""
+    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=lx.QR())
+    sol = optx.least_squares(
+        _residuals,
+        solver,
+        theta0,
+        args=(data, prior, delta),
+        max_steps=max_steps,
+        throw=False,
+    )
+    th = sol.value
+    r = _data_residuals(th, data)
+    _, J = _resid_and_jac(th, data, prior, jnp.asarray(0.0))
+    return th, sol.stats["num_steps"], sol.result == optx.RESULTS.successful, r, J
+
+
+_SOLVERS = {"lm": _lm, "optimistix": _solve_optx}
+
+
+def _solve(theta0, data, prior, delta, max_steps, rtol, atol, solver="lm"):
+    return _SOLVERS[solver](theta0, data, prior, delta, max_steps, rtol, atol)
+
+
+@eqx.filter_jit
+def _jacobian(theta, data):
+    flat, unravel = ravel_pytree(theta)
+
+    def f(x):
+        return _data_residuals(unravel(x), data)
+
+    return jax.jacfwd(f)(flat), flat
+
+
+# ---------------------------------------------------------------------------------------
+def _fill_nan_linear(y: np.ndarray) -> np.ndarray:
+    out = y.copy()
+    for c in range(y.shape[1]):
+        v = y[:, c]
+        ok = np.isfinite(v)
+        if ok.sum() == 0:
+            out[:, c] = 0.0
+        elif ok.sum() < len(v):
+            idx = np.arange(len(v))
+            out[:, c] = np.interp(idx, idx[ok], v[ok])
+    return out
+
+
+def _mid(p, a, b):
+    return 0.5 * (p[:, _J[a]] + p[:, _J[b]])
+
+
+def _robust_mean_over_joints(p, names):
+    cols = [p[:, _J[n]] for n in names]
+    return np.nanmean(np.stack(cols, 0), axis=0)
+
+
+def _check_input(traj: Trajectory, joints):
+    pos = np.asarray(traj.positions, float)
+    if pos.shape[0] == 0:
+        raise GaitfitError("the trajectory has no frames")
+    if np.any(np.isinf(pos)):
+        raise GaitfitError("the trajectory contains infinite values; use NaN for missing")
+    valid = np.all(np.isfinite(pos), -1)
+    if joints is not None:
+        unknown = [j for j in joints if j not in JOINTS]
+        if unknown:
+            raise GaitfitError(
+                f"unknown joint(s) {', '.join(unknown)}; choose from {', '.join(JOINTS)}"
+            )
+        keep = np.array([j in joints for j in JOINTS])
+        valid = valid & keep[None, :]
+    if not valid.any():
+        raise GaitfitError("every value is missing: nothing to fit")
+    n_joints_seen = int(valid.any(0).sum())
+    if n_joints_seen < 2:
+        raise GaitfitError(
+            f"only {n_joints_seen} joint is ever seen; the walker needs at least two joints "
+            "(e.g. both ankles) to be fitted"
+        )
+    return pos, valid
+
+
+def _init_period_phase(pos, valid, times, fps, period_s, fwd_axis_fn):
+    """Period by autocorrelation (or given) and phase from the ankle separation."""
+    p = np.where(valid[..., None], pos, np.nan)
+    if period_s is None:
+        try:
+            period_s = estimate_period(p if p.shape[2] == 3 else _pad3(p), fps)
+        except GaitfitError:
+            # fall back on any moving joint pair
+            raise
+    dur = float(times[-1] - times[0]) + 1.0 / fps
+    if dur < 0.9 * period_s:
+        raise GaitfitError(
+            f"the recording ({dur:.2f} s) is shorter than one gait cycle ({period_s:.2f} s); "
+            "record at least one full cycle"
+        )
+    sep = fwd_axis_fn(p[:, _J["r_ankle"]] - p[:, _J["l_ankle"]])
+    ok = np.isfinite(sep)
+    phase = 0.0
+    if ok.sum() > 4:
+        w = _TWO_PI / period_s
+        A = np.stack([np.cos(w * times[ok]), np.sin(w * times[ok]), np.ones(ok.sum())], -1)
+        c, *_ = np.linalg.lstsq(A, sep[ok], rcond=None)
+        # sep ~ R cos(w t - d): max (right foot forward, phase 0) at t* = d / w
+        d = math.atan2(c[1], c[0])
+        phase = (-(d / w) / period_s) % 1.0
+    return float(period_s), float(phase)
+
+
+def _pad3(p2):
+    return np.concatenate([p2, np.zeros(p2.shape[:2] + (1,))], -1)
+
+
+def _base_theta(period, phase, L0, s0, h0, seg0, n_harm):
+    limb = np.asarray(table3_limb_coeffs(n_harm))
+    return {
+        "log_s": np.log(s0),
+        "log_h": np.log(h0),
+        "rot_s": np.array([1.0, 4.0, 2.0]),
+        "rot_h": np.array([1.0, 4.0, 4.0]),
+        "log_T": np.log(period),
+        "phase": phase,
+        "limb": limb,
+        "log_seg": np.log(seg0),
+        "head": np.array([0.6, 0.06]),
+        "log_L": np.log(L0),
+        "osc": np.zeros((3, 4)),
+        "tilt": np.zeros(2),
+    }
+
+
+def _to_jnp(tree):
+    return jax.tree.map(lambda x: jnp.asarray(x, dtype=float), tree)
+
+
+def _measured_proportions(p, L0):
+    def med_dist(a, b):
+        d = np.linalg.norm(p[:, _J[a]] - p[:, _J[b]], axis=-1)
+        d = d[np.isfinite(d)]
+        return float(np.median(d)) / L0 if d.size else np.nan
+
+    seg = []
+    for pairs, default in (
+        ((("r_hip", "r_knee"), ("l_hip", "l_knee")), 0.77),
+        ((("r_knee", "r_ankle"), ("l_knee", "l_ankle")), 0.77),
+        ((("r_shoulder", "r_elbow"), ("l_shoulder", "l_elbow")), 0.59),
+        ((("r_elbow", "r_wrist"), ("l_elbow", "l_wrist")), 0.56),
+    ):
+        vals = [med_dist(*pr) for pr in pairs]
+        vals = [v for v in vals if np.isfinite(v) and v > 0.05]
+        seg.append(float(np.mean(vals)) if vals else default)
+    s = med_dist("r_shoulder", "l_shoulder")
+    h = med_dist("r_hip", "l_hip")
+    return np.array(seg), s, h
+
+
+def _prepare_common(traj, joints, period_s, n_frames_cap=_MAX_FRAMES):
+    pos, valid = _check_input(traj, joints)
+    times = np.asarray(traj.times, float)
+    fps = float(traj.fps)
+    notes = []
+    if pos.shape[0] > n_frames_cap:
+        stride = int(math.ceil(pos.shape[0] / n_frames_cap))
+        pos, valid, times = pos[::stride], valid[::stride], times[::stride]
+        fps = fps / stride
+        notes.append(f"long recording: fitted every {stride}th frame ({pos.shape[0]} frames)")
+    if valid.any(1).sum() < 8:
+        raise GaitfitError(
+            f"only {int(valid.any(1).sum())} frames have any joint; need at least one gait "
+            "cycle of frames"
+        )
+    return pos, valid, times, fps, notes
+
+
+def _motion_check(pos, valid, L0):
+    p = np.where(valid[..., None], pos, np.nan)
+    # relative joint motion (whole-body translation removed)
+    centre = np.nanmean(p, axis=1, keepdims=True)
+    rel = p - centre
+    sd = np.nanstd(rel, axis=0)
+    if not np.any(np.isfinite(sd)) or np.nanmax(sd) < 0.01 * L0:
+        raise GaitfitError(
+            "the joints do not move relative to each other: the walker is standing still, "
+            "so there is no gait to fit"
+        )
+
+
+def _setup_3d(traj, joints, period_s, up, opts):
+    pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
+    p = np.where(valid[..., None], pos, np.nan)
+    u = up_vector(p, up)
+    # torso length and lateral direction
+    ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
+    tl = np.linalg.norm(ms - mh, axis=-1)
+    tl = tl[np.isfinite(tl)]
+    if tl.size:
+        L0 = float(np.median(tl))
+    else:
+        # no torso: scale from leg length (femur + tibia = 1.54 torso)
+        legs = []
+        for side in "rl":
+            d = np.linalg.norm(p[:, _J[f"{side}_hip"]] - p[:, _J[f"{side}_ankle"]], axis=-1)
+            legs.append(d)
+        d = np.concatenate(legs)
+        d = d[np.isfinite(d)]
+        span = np.nanmax(np.nanmax(p, axis=(0, 1)) - np.nanmin(p, axis=(0, 1)))
+        L0 = float(np.median(d)) / 1.5 if d.size else float(span) / 4.0
+    if not np.isfinite(L0) or L0 <= 0:
+        raise GaitfitError("cannot find the body's size from the data")
+    _motion_check(pos, valid, L0)
+    lat_parts = []
+    for a, b in (
+        ("r_shoulder", "l_shoulder"),
+        ("r_hip", "l_hip"),
+        ("r_knee", "l_knee"),
+        ("r_ankle", "l_ankle"),
+        ("r_elbow", "l_elbow"),
+    ):
+        v = p[:, _J[a]] - p[:, _J[b]]
+        n = np.linalg.norm(v, axis=-1, keepdims=True)
+        lat_parts.append(v / n)
+    lat_t = np.nanmean(np.stack(lat_parts, 0), axis=0)  # (T, 3)
+    lat = np.nanmean(lat_t, axis=0)
+    if not np.all(np.isfinite(lat)):
+        # no left/right pair: heading from the direction of travel
+        c = np.nanmean(p, axis=1)
+        v = np.nanmean(np.diff(c, axis=0), axis=0)
+        fwd = v - (v @ u) * u
+        if np.linalg.norm(fwd) < 1e-9:
+            raise GaitfitError("cannot find the walking direction (no left/right joint pair)")
+        fwd /= np.linalg.norm(fwd)
+        lat = np.cross(fwd, u)
+        lat_t = np.tile(lat, (len(p), 1))
+    r0 = lat - (lat @ u) * u
+    r0 = r0 / np.linalg.norm(r0)
+    f0 = np.cross(u, r0)
+    R_align = np.stack([f0, u, r0], -1)  # columns: body x, y, z in data axes
+
+    def fwd_of(v):
+        return v @ f0
+
+    period, phase = _init_period_phase(pos, valid, times, fps, period_s, fwd_of)
+    # per-frame heading from the lateral direction (angle about up)
+    lat_h = lat_t - (lat_t @ u)[:, None] * u
+    ang = np.arctan2(-(lat_h @ f0), lat_h @ r0)  # rotating z toward -x is +heading
+    ang = np.unwrap(np.where(np.isfinite(ang), ang, 0.0))
+    dur = float(times[-1] - times[0])
+    n_int = max(1, int(math.ceil(dur / (opts.knot_cycles * period))))
+    B = _bspline_basis(times, n_int)
+    okh = np.all(np.isfinite(lat_h), -1)
+    # smooth heading over one cycle before fitting the spline (the yaw wobble averages out)
+    hc, *_ = (
+        np.linalg.lstsq(B[okh], ang[okh], rcond=None)
+        if okh.sum() > B.shape[1]
+        else (np.zeros(B.shape[1]),)
+    )
+    # Cm path
+    seg0, s0, h0 = _measured_proportions(p, L0)
+    s0 = s0 if np.isfinite(s0) and s0 > 0.05 else 0.8
+    h0 = h0 if np.isfinite(h0) and h0 > 0.05 else 0.8
+    c0 = s0 / (s0 + h0)
+    cm_est = ms + c0 * (mh - ms)
+    if not np.any(np.all(np.isfinite(cm_est), -1)):
+        cm_est = np.nanmean(p, axis=1)
+    cm_f = _fill_nan_linear(cm_est)
+    pc, *_ = np.linalg.lstsq(B, cm_f, rcond=None)
+    theta = _base_theta(period, phase, L0, s0, h0, seg0, opts.n_harmonics)
+    theta["path"] = pc
+    theta["heading"] = hc
+    data = {
+        "obs": np.where(valid[..., None], pos, 0.0),
+        "w": valid.astype(float),
+        "t": times - times[0],
+        "B": B,
+        "R_align": R_align,
+        "unit": L0,
+    }
+    # phase relative to the shifted time origin
+    theta["phase"] = (phase + times[0] / period) % 1.0
+    return theta, data, notes, {"up": u, "L0": L0, "times": times}
+
+
+def _setup_2d(traj, joints, period_s, opts):
+    pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
+    if traj.coords != "image":
+        # a 2D world trajectory (y up): convert to image orientation (y down)
+        pos = pos * np.array([1.0, -1.0])
+    p = np.where(valid[..., None], pos, np.nan)
+    ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
+    tl = np.linalg.norm(ms - mh, axis=-1)
+    tl = tl[np.isfinite(tl)]
+    if tl.size:
+        L0 = float(np.median(tl))
+    else:
+        d = np.concatenate(
+            [np.linalg.norm(p[:, _J[f"{s}_hip"]] - p[:, _J[f"{s}_ankle"]], axis=-1) for s in "rl"]
+        )
+        d = d[np.isfinite(d)]
+        if d.size:
+            L0 = float(np.median(d)) / 1.5
+        else:
+            span = np.nanmax(np.nanmax(p, axis=(0, 1)) - np.nanmin(p, axis=(0, 1)))
+            L0 = float(span) / 4.0
+    if not np.isfinite(L0) or L0 <= 0:
+        raise GaitfitError("cannot find the body's size from the data")
+    _motion_check(pos, valid, L0)
+    c = np.nanmean(p, axis=1)
+    vel = np.nanmean(np.diff(c, axis=0), axis=0) * fps
+    moving_x = np.sign(vel[0]) if abs(vel[0]) > 0.05 * L0 else 0.0
+
+    def fwd_of(v):
+        return v[..., 0] * (moving_x if moving_x != 0 else 1.0)
+
+    period, phase = _init_period_phase(pos, valid, times, fps, period_s, fwd_of)
+    dur = float(times[-1] - times[0])
+    n_int = max(1, int(math.ceil(dur / (opts.knot_cycles * period))))
+    B = _bspline_basis(times, n_int)
+    seg0 = np.array([0.77, 0.77, 0.59, 0.56])
+    theta = _base_theta(period, phase, L0, 0.8, 0.8, seg0, opts.n_harmonics)
+    cm_est = ms + 0.5 * (mh - ms)
+    if not np.any(np.all(np.isfinite(cm_est), -1)):
+        cm_est = np.nanmean(p, axis=1)
+    pc, *_ = np.linalg.lstsq(B, _fill_nan_linear(cm_est), rcond=None)
+    theta["path"] = pc
+    theta["az"] = np.array(45.0)
+    theta["el"] = np.array(0.0)
+    data = {
+        "obs": np.where(valid[..., None], pos, 0.0),
+        "w": valid.astype(float),
+        "t": times - times[0],
+        "B": B,
+        "unit": L0,
+    }
+    theta["phase"] = (phase + times[0] / period) % 1.0
+    return theta, data, notes, {"moving_x": moving_x, "L0": L0, "times": times}
+
+
+def _pad_data(data, theta):
+    """Pad frames to a bucket size (zero weight) and the spline basis to a multiple of 4,
+    so that recordings of similar length share one compiled solver."""
+    T = data["obs"].shape[0]
+    Tb = _bucket(T)
+    K = data["B"].shape[1]
+    Kb = int(math.ceil(K / 4) * 4)
+    out = dict(data)
+    if Tb > T:
+        pad = Tb - T
+        out["obs"] = np.concatenate([data["obs"], np.zeros((pad,) + data["obs"].shape[1:])])
+        out["w"] = np.concatenate([data["w"], np.zeros((pad,) + data["w"].shape[1:])])
+        out["t"] = np.concatenate([data["t"], np.full(pad, data["t"][-1])])
+        out["B"] = np.concatenate([data["B"], np.repeat(data["B"][-1:], pad, 0)])
+    if Kb > K:
+        out["B"] = np.concatenate([out["B"], np.zeros((out["B"].shape[0], Kb - K))], 1)
+        th = dict(theta)
+        for key in ("path", "heading"):
+            if key in th:
+                v = np.asarray(th[key])
+                padv = np.zeros((Kb - K,) + v.shape[1:])
+                th[key] = np.concatenate([v, padv], 0)
+        theta = th
+    return out, theta, T, K
+
+
+def _prior(theta, weight, n_data):
+    limb_scale = np.ones_like(np.asarray(theta["limb"]))
+    limb_scale[..., 3:] = 3.0  # higher harmonics held closer to Table 3
+    return {
+        "w": jnp.asarray(weight * math.sqrt(max(n_data, 1) / 1000.0)),
+        "limb": jnp.asarray(theta["limb"]),
+        "limb_scale": jnp.asarray(limb_scale),
+        "log_seg": jnp.asarray(theta["log_seg"]),
+        "head": jnp.asarray(theta["head"]),
+    }
+
+
+def _run(th, jd, prior, opts, robust: bool):
+    """LM fit, then (optionally) a pseudo-Huber refit at 3 x the robust residual SD.
+
+    Returns ``(theta, steps, converged, data_residuals, J)``.
+    """
+    th, steps, ok, r, J = _solve(
+        th, jd, prior, jnp.asarray(0.0), opts.max_steps, opts.rtol, opts.atol, opts.solver
+    )
+    steps_total = int(steps)
+    if robust:
+        rr = np.asarray(r)
+        wmask = np.repeat(np.asarray(jd["w"]).reshape(-1), jd["obs"].shape[-1]) > 0
+        rv = rr[wmask]
+        sig = 1.4826 * np.median(np.abs(rv - np.median(rv))) if rv.size else 0.0
+        if sig > 0:
+            th, steps, ok, r, J = _solve(
+                th,
+                jd,
+                prior,
+                jnp.asarray(3.0 * sig),
+                opts.max_steps,
+                opts.rtol,
+                opts.atol,
+                opts.solver,
+            )
+            steps_total += int(steps)
+    return th, steps_total, bool(ok), np.asarray(r), np.asarray(J)
+
+
+def _index_entry(value, stderr, *, null=False):
+    if null or value is None or not np.isfinite(value):
+        return {"value": None, "stderr": None}
+    se = None if stderr is None or not np.isfinite(stderr) else float(stderr)
+    return {"value": float(value), "stderr": se}
+
+
+def _uncertainty(th, jd, J, r, T_real, dim):
+    J = J[: r.shape[0]]  # data rows only: the priors must not make anything look identified
+    flat, _ = ravel_pytree(th)
+    flat = np.asarray(flat)
+    w = np.repeat(np.asarray(jd["w"]).reshape(-1), dim) > 0
+    Jv, rv = J[w], r[w]
+    active = np.any(Jv != 0, axis=0)
+    Ja = Jv[:, active]
+    n, pa = Ja.shape
+    dof = max(n - pa, 1)
+    s2 = float(rv @ rv) / dof
+    # lag-1 autocorrelation of residual time series -> variance inflation
+    R = r.reshape(jd["obs"].shape)[:T_real]
+    W = np.asarray(jd["w"])[:T_real]
+    num, den = 0.0, 0.0
+    for j in range(R.shape[1]):
+        for d in range(R.shape[2]):
+            ok = (W[1:, j] > 0) & (W[:-1, j] > 0)
+            a, b = R[1:, j, d][ok], R[:-1, j, d][ok]
+            num += float(a @ b)
+            den += float(b @ b)
+    rho = float(np.clip(num / den, 0.0, 0.95)) if den > 0 else 0.0
+    infl = (1 + rho) / (1 - rho)
+    JTJ = Ja.T @ Ja
+    evals, evecs = np.linalg.eigh(JTJ)
+    floor = max(evals.max(), 1e-300) * 1e-14
+    inv = (evecs / np.maximum(evals, floor)) @ evecs.T
+    cov = np.zeros((J.shape[1], J.shape[1]))
+    idx = np.where(active)[0]
+    cov[np.ix_(idx, idx)] = inv * s2 * infl
+    return cov, flat, rho, float(np.sqrt(s2)), active
+
+
+def _derived(flat, unravel, dim, th_static):
+    """Derived indices as functions of the flat parameter vector."""
+
+    def get(x):
+        th = unravel(x)
+        s, h = jnp.exp(th["log_s"]), jnp.exp(th["log_h"])
+        return {
+            "cm": s / (s + h),
+            "torsion_ratio": jnp.abs(th["rot_s"][1]) / jnp.abs(th["rot_h"][1]),
+            "shoulder_hip_ratio": s / h,
+            "period_s": jnp.exp(th["log_T"]),
+            "rot_s": jnp.abs(th["rot_s"]) * jnp.array([1.0, 1.0, 0.0])
+            + th["rot_s"] * jnp.array([0.0, 0.0, 1.0]),
+            "rot_h": jnp.abs(th["rot_h"]) * jnp.array([1.0, 1.0, 0.0])
+            + th["rot_h"] * jnp.array([0.0, 0.0, 1.0]),
+        }
+
+    return get
+
+
+def fit(
+    traj: Trajectory,
+    *,
+    joints: tuple[str, ...] | None = None,
+    period_s: float | None = None,
+    up=None,
+    options: FitOptions | None = None,
+) -> FitResult:
+    """Fit the walker to a 2D or 3D trajectory (NaN = missing).
+
+    Args:
+        traj: the data; 3D in any units/orientation, or 2D image coordinates.
+        joints: fit only these joints (e.g. ``("r_ankle", "l_ankle")``).
+        period_s: gait period if known (else by autocorrelation).
+        up: vertical axis of 3D data (index or vector; default: detected).
+        options: :class:`FitOptions`.
+
+    Returns:
+        :class:`FitResult` with fitted parameters, covariance and indices with stderr.
+    """
+    opts = options or FitOptions()
+    traj = traj.canonical()
+    dim = traj.dim
+    if dim == 3:
+        theta, data, notes, info = _setup_3d(traj, joints, period_s, up, opts)
+        starts = [theta]
+    else:
+        theta, data, notes, info = _setup_2d(traj, joints, period_s, opts)
+        data["R_align"] = np.eye(3)
+        starts = _starts_2d(theta, info)
+    data, _, T_real, _ = _pad_data(data, theta)
+    starts = [_pad_theta(s, data) for s in starts]
+    n_data = int(np.sum(data["w"])) * dim
+    prior = _prior(starts[0], opts.prior_weight, n_data)
+    jd = _to_jnp(data)
+
+    best = None
+    quick = FitOptions(**{**opts.__dict__, "max_steps": 30})
+    for k, th0 in enumerate(starts):
+        o = quick if len(starts) > 1 else opts
+        th, steps, ok, r, J = _run(_to_jnp(th0), jd, prior, o, robust=len(starts) == 1 and o.robust)
+        c = float(r @ r)
+        if best is None or c < best[0]:
+            best = (c, th, steps, ok, k, r, J)
+    _, th, steps, ok, k_best, r, J = best
+    if len(starts) > 1:
+        th, steps2, ok, r, J = _run(th, jd, prior, opts, opts.robust)
+        steps += steps2
+
+    cov, flat, rho, sigma, active = _uncertainty(th, jd, J, r, T_real, dim)
+    _, unravel = ravel_pytree(th)
+    get = _derived(flat, unravel, dim, th)
+    vals = jax.tree.map(np.asarray, get(flat))
+    jac = jax.jacfwd(lambda x: jnp.concatenate([jnp.atleast_1d(v) for v in get(x).values()]))(flat)
+    jac = np.asarray(jac)
+    dcov = jac @ cov @ jac.T
+    se_all = np.sqrt(np.clip(np.diag(dcov), 0, None))
+    names = ["cm", "torsion_ratio", "shoulder_hip_ratio", "period_s"]
+    se = {n: float(se_all[i]) for i, n in enumerate(names)}
+    se_rs = se_all[4:7]
+    se_rh = se_all[7:10]
+
+    warn = list(notes)
+    obs = np.asarray(data["obs"])[:T_real]
+    wv = np.asarray(data["w"])[:T_real] > 0
+    pred = obs + r.reshape(np.asarray(data["obs"]).shape)[:T_real] * float(data["unit"])
+    pred[~wv] = np.nan
+    err = np.linalg.norm(pred - obs, axis=-1)[wv]
+    rms = float(np.sqrt(np.mean(err**2))) if err.size else float("nan")
+    L = float(np.exp(th["log_L"]))
+    if rho > 0.5:
+        warn.append(
+            f"residuals are strongly correlated in time (lag-1 r = {rho:.2f}): the model does "
+            "not follow this walker closely; standard errors were inflated accordingly"
+        )
+    # identifiability: an index whose stderr is as large as the index itself is not
+    # supported by the data
+    cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05
+    rs_y, rh_y = float(vals["rot_s"][1]), float(vals["rot_h"][1])
+    tr_null = (
+        not np.isfinite(se["torsion_ratio"])
+        or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
+        or rh_y < 1e-6
+    )
+    shr_null = not np.isfinite(se["shoulder_hip_ratio"]) or se["shoulder_hip_ratio"] > 0.25
+    if cm_null:
+        warn.append(
+            f"center of moment not identifiable from these data (stderr {se['cm']:.3g}); "
+            "reported as null"
+        )
+    if tr_null:
+        warn.append(
+            "torsion ratio not identifiable from these data (shoulder or hip yaw not "
+            f"resolved; stderr {se['torsion_ratio']:.3g}); reported as null"
+        )
+    if shr_null:
+        warn.append("shoulder/hip size ratio not identifiable from these data; reported as null")
+    if np.asarray(th["rot_s"])[1] < 0 or np.asarray(th["rot_h"])[1] < 0:
+        warn.append(
+            "fitted yaw has the opposite phase to the thesis's walk cycle for the "
+            + ("shoulders" if np.asarray(th["rot_s"])[1] < 0 else "hips")
+            + " (amplitudes are reported as magnitudes)"
+        )
+    if not ok:
+        warn.append("the optimiser stopped before converging")
+
+    def rot_entry(v, s, null_y):
+        return {
+            ax: _index_entry(v[i], s[i], null=(null_y and ax == "y")) for i, ax in enumerate("xyz")
+        }
+
+    yaw_s_null = se_rs[1] > max(2.0, abs(rs_y))
+    yaw_h_null = se_rh[1] > max(2.0, abs(rh_y))
+    wp = _walker(
+        {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
+    )
+    cutting = None
+    try:
+        from .indices import cutting_torsion_index
+        from .model import synthesize
+
+        side = synthesize(wp.replace(torso_length=1.0, bounce=0.0), fps=120, cycles=1)
+        cutting = float(cutting_torsion_index(side, up=1, forward=[1.0, 0, 0]))
+    except Exception:  # pragma: no cover
+        cutting = None
+    indices = {
+        "cm": _index_entry(vals["cm"], se["cm"], null=cm_null),
+        "torsion_ratio": _index_entry(vals["torsion_ratio"], se["torsion_ratio"], null=tr_null),
+        "shoulder_hip_ratio": _index_entry(
+            vals["shoulder_hip_ratio"], se["shoulder_hip_ratio"], null=shr_null
+        ),
+        "period_s": _index_entry(vals["period_s"], se["period_s"]),
+        "cutting_torsion_deg": _index_entry(cutting, None, null=cm_null and tr_null),
+        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, yaw_s_null),
+        "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, yaw_h_null),
+    }
+    extra = {"autocorr": rho, "sigma_torso": sigma, "scale": L, "start": k_best}
+    if dim == 2:
+        extra["azimuth_deg"] = float(th["az"])
+        extra["elevation_deg"] = float(th["el"])
+    for w_ in warn:
+        warnings.warn(w_, GaitfitWarning, stacklevel=2)
+    return FitResult(
+        params=wp.replace(torso_length=1.0),
+        indices=indices,
+        covariance=cov,
+        rms_residual=rms,
+        units=traj.units,
+        frames=int(T_real),
+        iterations=int(steps),
+        converged=bool(ok),
+        warnings=warn,
+        dim=dim,
+        extra=extra,
+        predicted=pred,
+    )
+
+
+def _pad_theta(theta, data):
+    Kb = data["B"].shape[1]
+    th = dict(theta)
+    for key in ("path", "heading"):
+        if key in th:
+            v = np.asarray(th[key])
+            if v.shape[0] < Kb:
+                th[key] = np.concatenate([v, np.zeros((Kb - v.shape[0],) + v.shape[1:])], 0)
+    return th
+
+
+def _starts_2d(theta, info):
+    mx = info["moving_x"]
+    if mx > 0:
+        azs = [-60.0, -20.0, 20.0, 60.0]
+    elif mx < 0:
+        azs = [120.0, 160.0, 200.0, 240.0]
+    else:
+        azs = [-90.0, -45.0, 0.0, 45.0, 90.0, 135.0, 180.0, 225.0]
+    out = []
+    for az in azs:
+        for dph in (0.0, 0.5):
+            th = dict(theta)
+            th["az"] = np.array(az)
+            th["phase"] = (theta["phase"] + dph) % 1.0
+            out.append(th)
+    return out
