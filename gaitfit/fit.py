@@ -848,7 +848,10 @@ def _run(th, jd, prior, opts, robust: bool):
         wmask = np.repeat(np.asarray(jd["w"]).reshape(-1), jd["obs"].shape[-1]) > 0
         rv = rr[wmask]
         sig = 1.4826 * np.median(np.abs(rv - np.median(rv))) if rv.size else 0.0
-        if sig > 0:
+        # the robust refit only runs when there are outliers (residuals beyond 6 SD);
+        # its scale has a floor of 0.01 torso (~5 mm) so clean data keep the L2 optimum
+        if sig > 0 and np.max(np.abs(rv)) > 6.0 * sig:
+            sig = max(sig, 0.01 / 3.0)
             th, steps, ok, r, J = _solve(
                 th,
                 jd,
