@@ -47,8 +47,8 @@ from scipy.interpolate import BSpline
 from ._kinematics import local_joints_and_jacobian
 from .camera import view_basis
 from .errors import GaitfitError, GaitfitWarning
-from .indices import estimate_period, up_vector
-from .model import _mm, _mv, _rz
+from .indices import cutting_torsion_index, estimate_period, up_vector
+from .model import _mm, _mv, _rz, body_joints
 from .params import WalkerParams, table3_limb_coeffs
 from .trajectory import JOINT_INDEX, JOINTS, Trajectory
 
@@ -56,8 +56,8 @@ __all__ = ["fit", "FitResult", "FitOptions"]
 
 _TWO_PI = 2.0 * np.pi
 _J = JOINT_INDEX
-_MAX_FRAMES = 1024
-_BUCKETS = (64, 96, 128, 192, 256, 384, 512, 768, 1024)
+_MAX_FRAMES = 2048
+_BUCKETS = (64, 128, 256, 512, 1024, 2048)
 
 
 @dataclass(frozen=True)
@@ -392,40 +392,35 @@ def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
     """Levenberg-Marquardt (Nielsen's damping update) with the analytic Jacobian and
     Cholesky solves of the damped normal equations.
 
-    The residual/Jacobian evaluation is traced once (inside a ``lax.cond`` that runs it
-    only after an accepted step), which keeps the compile short.  Returns
+    The returned residuals are the (robustified, if ``delta > 0``) data residuals; see
+    :func:`_unrobust`.  Every trial point is evaluated with its Jacobian (one traced evaluation in the loop
+    body keeps the compile short; a rejected step wastes one Jacobian).  Returns
     ``(theta, steps, converged, data_residuals, J)``; ``J``'s first rows are the data
     residuals' Jacobian (used for the covariance).
     """
     x0, unravel = ravel_pytree(theta0)
-    n_r = data["obs"].size + _prior_residuals(theta0, prior).size
-    p = x0.size
 
     def rj(x):
         return _resid_and_jac(unravel(x), data, prior, delta)
 
-    def resid(x):
-        return _residuals(unravel(x), (data, prior, delta))
-
+    # the first iteration evaluates x0 itself (zero step), so rj is traced only once
+    n_r = data["obs"].size + _prior_residuals(theta0, prior).size
     state = (
         x0,
         jnp.zeros(n_r),
-        jnp.zeros((n_r, p)),
+        jnp.zeros((n_r, x0.size)),
         jnp.asarray(jnp.inf),
         jnp.asarray(1e-3),
         jnp.asarray(2.0),
         0,
         False,
-        True,
     )
 
     def cond(s):
         return (s[6] < max_steps) & (~s[7])
 
     def body(s):
-        x, r, J, cost, lam, nu, it, _, need = s
-        r, J = jax.lax.cond(need, lambda: rj(x), lambda: (r, J))
-        cost = jnp.where(need, jnp.sum(r**2), cost)
+        x, r, J, cost, lam, nu, it, _ = s
         g = J.T @ r
         H = J.T @ J
         d = jnp.maximum(jnp.diag(H), 1e-12 * jnp.max(jnp.diag(H)) + 1e-300)
@@ -433,7 +428,8 @@ def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
         step = -jax.scipy.linalg.cho_solve((L, True), g)
         step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
         x_new = x + step
-        cost_new = jnp.sum(resid(x_new) ** 2)
+        r_new, J_new = rj(x_new)
+        cost_new = jnp.sum(r_new**2)
         pred = -(2.0 * step @ g + step @ (H @ step))
         rho = (cost - cost_new) / jnp.maximum(pred, 1e-300)
         ok = jnp.isfinite(cost_new) & (cost_new < cost)
@@ -443,16 +439,21 @@ def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
         nu_new = jnp.where(ok, 2.0, 2.0 * nu)
         small_step = jnp.linalg.norm(step) <= rtol * (jnp.linalg.norm(x) + rtol)
         small_gain = ok & ((cost - cost_new) <= atol * jnp.maximum(cost, 1e-300))
-        done = small_step | small_gain | (lam_new > 1e16)
-        x_out = jnp.where(ok, x_new, x)
-        cost_out = jnp.where(ok, cost_new, cost)
-        return (x_out, r, J, cost_out, lam_new, nu_new, it + 1, done, ok)
+        done = (it > 0) & (small_step | small_gain | (lam_new > 1e16))
+        lam_new = jnp.where(it == 0, lam, lam_new)
+        return (
+            jnp.where(ok, x_new, x),
+            jnp.where(ok, r_new, r),
+            jnp.where(ok, J_new, J),
+            jnp.where(ok, cost_new, cost),
+            lam_new,
+            nu_new,
+            it + 1,
+            done,
+        )
 
-    x, r, J, cost, lam, nu, it, done, need = jax.lax.while_loop(cond, body, state)
-    # residuals and Jacobian at the final point (one more evaluation if the last step moved)
-    r, J = jax.lax.cond(need, lambda: rj(x), lambda: (r, J))
-    th = unravel(x)
-    return th, it, done, _data_residuals(th, data), J
+    x, r, J, cost, lam, nu, it, done = jax.lax.while_loop(cond, body, state)
+    return unravel(x), it - 1, done, r[: data["obs"].size], J
 
 
 @eqx.filter_jit
@@ -478,7 +479,18 @@ _SOLVERS = {"lm": _lm, "optimistix": _solve_optx}
 
 
 def _solve(theta0, data, prior, delta, max_steps, rtol, atol, solver="lm"):
-    return _SOLVERS[solver](theta0, data, prior, delta, max_steps, rtol, atol)
+    if solver == "optimistix":  # optimistix needs a static step cap
+        return _solve_optx(theta0, data, prior, delta, int(max_steps), float(rtol), float(atol))
+    # numbers go in as arrays: Python scalars would be static and recompile per value
+    return _SOLVERS[solver](
+        theta0,
+        data,
+        prior,
+        delta,
+        jnp.asarray(max_steps),
+        jnp.asarray(rtol, dtype=float),
+        jnp.asarray(atol, dtype=float),
+    )
 
 
 @eqx.filter_jit
@@ -802,7 +814,7 @@ def _pad_data(data, theta):
     T = data["obs"].shape[0]
     Tb = _bucket(T)
     K = data["B"].shape[1]
-    Kb = int(math.ceil(K / 4) * 4)
+    Kb = int(math.ceil(K / 8) * 8)
     out = dict(data)
     if Tb > T:
         pad = Tb - T
@@ -850,20 +862,29 @@ def _run(th, jd, prior, opts, robust: bool):
         sig = 1.4826 * np.median(np.abs(rv - np.median(rv))) if rv.size else 0.0
         # the robust refit only runs when there are outliers (residuals beyond 6 SD);
         # its scale has a floor of 0.01 torso (~5 mm) so clean data keep the L2 optimum
-        if sig > 0 and np.max(np.abs(rv)) > 6.0 * sig:
-            sig = max(sig, 0.01 / 3.0)
+        sig = max(sig, 0.01 / 3.0)
+        if rv.size and np.max(np.abs(rv)) > 6.0 * sig:
+            delta = 3.0 * sig
             th, steps, ok, r, J = _solve(
                 th,
                 jd,
                 prior,
-                jnp.asarray(3.0 * sig),
+                jnp.asarray(delta),
                 opts.max_steps,
                 opts.rtol,
                 opts.atol,
                 opts.solver,
             )
             steps_total += int(steps)
+            if opts.solver == "lm":
+                r = _unrobust(np.asarray(r), delta)
     return th, steps_total, bool(ok), np.asarray(r), np.asarray(J)
+
+
+def _unrobust(rr: np.ndarray, delta: float) -> np.ndarray:
+    """Invert the pseudo-Huber residual transform: plain residuals from robust ones."""
+    q = 1.0 + rr**2 / (2.0 * delta**2)
+    return np.sign(rr) * delta * np.sqrt(np.maximum(q**2 - 1.0, 0.0))
 
 
 def _index_entry(value, stderr, *, null=False):
@@ -906,24 +927,40 @@ def _uncertainty(th, jd, J, r, T_real, dim):
     return cov, flat, rho, float(np.sqrt(s2)), active
 
 
-def _derived(flat, unravel, dim, th_static):
-    """Derived indices as functions of the flat parameter vector."""
-
-    def get(x):
-        th = unravel(x)
-        s, h = jnp.exp(th["log_s"]), jnp.exp(th["log_h"])
-        return {
-            "cm": s / (s + h),
-            "torsion_ratio": jnp.abs(th["rot_s"][1]) / jnp.abs(th["rot_h"][1]),
-            "shoulder_hip_ratio": s / h,
-            "period_s": jnp.exp(th["log_T"]),
-            "rot_s": jnp.abs(th["rot_s"]) * jnp.array([1.0, 1.0, 0.0])
-            + th["rot_s"] * jnp.array([0.0, 0.0, 1.0]),
-            "rot_h": jnp.abs(th["rot_h"]) * jnp.array([1.0, 1.0, 0.0])
-            + th["rot_h"] * jnp.array([0.0, 0.0, 1.0]),
-        }
-
-    return get
+def _derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
+    """Derived indices and their gradients w.r.t. the flat parameter vector (delta
+    method).  Gradients are analytic: the indices depend on a handful of leaves."""
+    _, unravel = ravel_pytree(th)
+    offsets = {}
+    probe = np.arange(flat_size, dtype=float)
+    tree = unravel(jnp.asarray(probe))
+    for k, v in tree.items():
+        offsets[k] = np.asarray(v).astype(int).reshape(-1)
+    ls, lh, lT = (float(np.asarray(th[k])) for k in ("log_s", "log_h", "log_T"))
+    s, h, T = math.exp(ls), math.exp(lh), math.exp(lT)
+    a, b = float(th["rot_s"][1]), float(th["rot_h"][1])
+    rs, rh = np.asarray(th["rot_s"], float), np.asarray(th["rot_h"], float)
+    vals = {
+        "cm": s / (s + h),
+        "torsion_ratio": abs(a) / max(abs(b), 1e-300),
+        "shoulder_hip_ratio": s / h,
+        "period_s": T,
+        "rot_s": np.concatenate([np.abs(rs[:2]), rs[2:]]),
+        "rot_h": np.concatenate([np.abs(rh[:2]), rh[2:]]),
+    }
+    G = np.zeros((10, flat_size))
+    i_s, i_h, i_T = offsets["log_s"][0], offsets["log_h"][0], offsets["log_T"][0]
+    G[0, i_s] = s * h / (s + h) ** 2
+    G[0, i_h] = -s * h / (s + h) ** 2
+    G[1, offsets["rot_s"][1]] = np.sign(a) / max(abs(b), 1e-300)
+    G[1, offsets["rot_h"][1]] = -abs(a) * np.sign(b) / max(b * b, 1e-300)
+    G[2, i_s] = s / h
+    G[2, i_h] = -s / h
+    G[3, i_T] = T
+    for k in range(3):
+        G[4 + k, offsets["rot_s"][k]] = np.sign(rs[k]) if k < 2 else 1.0
+        G[7 + k, offsets["rot_h"][k]] = np.sign(rh[k]) if k < 2 else 1.0
+    return vals, G
 
 
 def fit(
@@ -977,9 +1014,7 @@ def fit(
 
     cov, flat, rho, sigma, active = _uncertainty(th, jd, J, r, T_real, dim)
     _, unravel = ravel_pytree(th)
-    get = _derived(flat, unravel, dim, th)
-    vals = jax.tree.map(np.asarray, get(flat))
-    jac = jax.jacfwd(lambda x: jnp.concatenate([jnp.atleast_1d(v) for v in get(x).values()]))(flat)
+    vals, jac = _derived(th, flat.size)
     jac = np.asarray(jac)
     dcov = jac @ cov @ jac.T
     se_all = np.sqrt(np.clip(np.diag(dcov), 0, None))
@@ -1042,14 +1077,13 @@ def fit(
     wp = _walker(
         {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
     )
-    cutting = None
     try:
-        from .indices import cutting_torsion_index
-        from .model import synthesize
-
-        side = synthesize(wp.replace(torso_length=1.0, bounce=0.0), fps=120, cycles=1)
-        cutting = float(cutting_torsion_index(side, up=1, forward=[1.0, 0, 0]))
-    except Exception:  # pragma: no cover
+        # Cutting's index of the fitted walker, seen from the side over one cycle
+        # (evaluated eagerly: no extra compilation)
+        phis = jnp.linspace(0.0, 1.0, 120, endpoint=False)
+        side = np.asarray(jax.vmap(lambda ph: body_joints(wp, ph))(phis))
+        cutting = float(cutting_torsion_index(side, up=1, forward=[1.0, 0.0, 0.0]))
+    except GaitfitError:
         cutting = None
     indices = {
         "cm": _index_entry(vals["cm"], se["cm"], null=cm_null),
