@@ -237,11 +237,13 @@ def detect(
     m = _WIN + 1
     padv = int(round(bg)) if img.dtype == np.uint8 else float(bg)
     pad = cv2.copyMakeBorder(img, m, m, m, m, cv2.BORDER_CONSTANT, value=padv)
-    x, y, S, sig = _gauss_centroid(pad, x, y, bg, sig0, iters=2)
     if sigma is None:
+        x, y, S, sig = _gauss_centroid(pad, x, y, bg, sig0, iters=2)
         good = S > 0.5 * np.median(S)
         sig0 = float(np.clip(np.median(sig[good]) if good.any() else 2.0, 0.5, 8.0))
-    x, y, S, _ = _gauss_centroid(pad, x, y, bg, sig0, iters=2)
+        x, y, S, _ = _gauss_centroid(pad, x, y, bg, sig0, iters=2)
+    else:  # known sigma (e.g. measured on the first frames of a video): one pass
+        x, y, S, _ = _gauss_centroid(pad, x, y, bg, sig0, iters=3)
     # weighted sum of a single dot of peak A: A * 2 pi s^2 w^2 / (s^2 + w^2) = A pi s^2
     amp = S / (np.pi * sig0**2)
     med_amp = float(np.median(amp))
@@ -318,32 +320,33 @@ class _Linker:
             r, k = linear_sum_assignment(c)
             ok = c[r, k] < big
             r, k = r[ok], k[ok]
-            refused = []
             matched = np.zeros(m, bool)
             matched[r] = True
-            for tr, di in zip(r, k, strict=True):
-                c1 = cost[tr, di]
-                others_d = np.delete(cost[tr], di)
-                others_t = np.delete(cost[:, di], tr)
-                c2 = min(others_d.min(initial=np.inf), others_t.min(initial=np.inf))
-                if c2 < c1 + self.ambiguity:
-                    # ambiguous (another dot or track nearly as close): end the track
-                    # rather than risk a swap; the dot starts a new tracklet
-                    refused.append(tr)
-                    continue
-                out[di] = self.ids[tr]
-                # another live track that found no dot but predicted this one: recorded,
-                # so that labelling can give the dot to the nearer-side joint
-                rival = np.nonzero(~matched & (cost[:, di] < c1 + 4.0))[0]
-                if rival.size:
-                    self.alt[di] = self.ids[rival[np.argmin(cost[rival, di])]]
-                newv = (dets[di] - self.pos[tr]) / gap[tr]
-                self.vel[tr] = newv if self.nseen[tr] < 2 else 0.7 * newv + 0.3 * self.vel[tr]
-                self.pos[tr] = dets[di]
-                self.last[tr] = t
-                self.nseen[tr] += 1
-            if refused:
-                self.last[np.array(refused)] = -(10**9)
+            # ambiguous (another dot or track nearly as close): end the track rather
+            # than risk a swap; the dot starts a new tracklet
+            c1 = cost[r, k]
+            cx = cost.copy()
+            cx[r, k] = np.inf
+            c2 = np.minimum(cx[r].min(axis=1, initial=np.inf), cx[:, k].min(axis=0, initial=np.inf))
+            amb = c2 < c1 + self.ambiguity
+            self.last[r[amb]] = -(10**9)
+            r, k, c1 = r[~amb], k[~amb], c1[~amb]
+            out[k] = self.ids[r]
+            # another live track that found no dot but predicted this one: recorded, so
+            # that labelling can give the dot to the nearer-side joint
+            if (~matched).any() and len(k):
+                cu = np.where(~matched[:, None], cost[:, k], np.inf)  # (m, len(k))
+                cu = np.where(cu < c1[None, :] + 4.0, cu, np.inf)
+                best = np.argmin(cu, axis=0)
+                has = np.isfinite(cu[best, np.arange(len(k))])
+                self.alt[k[has]] = self.ids[best[has]]
+            g1 = gap[r][:, None]
+            newv = (dets[k] - self.pos[r]) / g1
+            young = (self.nseen[r] < 2)[:, None]
+            self.vel[r] = np.where(young, newv, 0.7 * newv + 0.3 * self.vel[r])
+            self.pos[r] = dets[k]
+            self.last[r] = t
+            self.nseen[r] += 1
         new = out < 0
         k = int(new.sum())
         if k:
@@ -376,19 +379,102 @@ _MIRROR = np.array(
 )
 
 
+# Fourier coefficients of the default (Table 3) walker's joints relative to Cm (torso
+# units, body world axes), harmonics 0..8: rows a0, a1..a8 (cos), b1..b8 (sin), each 13
+# joints x 3 axes.  Max error 3e-6 torso units; regenerate with _template_from_model().
+_TEMPLATE_COEF = """
+0.078963 1.098547 0 0.008712 0.499815 0.398681 0.008712 0.499815 -.398681 -.01048
+-.075157 0.458726 0.028268 -.081252 -.465082 0.090459 -.607795 0.471069 0.13824
+-.616045 -.47827 -.034871 -.498775 0.399907 -.034871 -.498775 -.399907 0.001187
+-1.231991 0.331196 0.048985 -1.23145 -.329798 -.174597 -1.895676 0.139332 -.078295
+-1.917654 -.134911
+0 0 0.007811 -.044886 0 0.00049 0.044886 0 0.00049 -.205742 0.002457 -.000516
+0.117544 0.005608 0.008578 -.38169 -.039981 0.007184 0.257334 0.044669 0.016979
+0.011797 0 0.001029 -.011797 0 0.001029 0.303681 0.028248 0.001582 -.301429 -.03845
+0.001665 0.599251 -.024733 0.000579 -.601687 -.00031 0.000571
+-.019366 0.001537 0 -.008725 0.000223 -.001206 -.008725 0.000223 0.001206 0.011285
+0.013264 0.019594 0.059173 0.007986 -.025995 0.061511 0.036232 -.004729 0.132063
+0.031159 -.003027 0.000008 -.000007 -.000081 0.000008 -.000007 0.000081 0.066964
+0.030752 0.001184 0.022623 0.031485 0.000633 0.182246 0.013158 -.00455 0.108527
+0.037524 0.007355
+0 0 -.001081 0.00002 0 -.00049 -.00002 0 -.00049 -.00257 -.0025 0.001323 0.003213
+0.003906 0.003196 0.0006 -.011321 0.005439 0.002104 0.014291 0.008914 0 0 0 0 0 0
+0.002034 0.014119 0.000143 -.000386 -.005268 0.000307 0.014656 0.039078 -.000074
+-.004428 -.024529 0.000431
+0.000024 -.000084 0 0.000013 -.000038 0 0.000013 -.000038 0 -.000246 0.000703
+-.000451 -.000291 0.002418 0.000488 -.001346 0.002029 -.000659 -.001938 0.00523
+0.001137 0 0 0 0 0 0 -.001489 0.002402 0.000084 -.00059 0.00066 -.000065 -.001354
+0.00897 0.000228 -.001602 0.004082 -.000362
+0 0 0 0 0 0 0 0 0 0.000057 0.000001 0.000015 -.000145 0.000111 0.000093 0.000414
+0.00008 0.000115 -.000625 0.000154 0.000237 0 0 0 0 0 0 -.000424 0.000109 0.000016
+0.000098 -.000003 0.00001 -.001585 0.000923 0.000063 0.000817 -.00012 0.000065
+0 0 0 0 0 0 0 0 0 -.000009 -.000006 -.000006 -.000052 -.00001 0.000037 -.00004
+-.000043 0.000018 -.000181 -.00007 0.000061 0 0 0 0 0 0 -.000063 -.000034 0 -.000008
+-.000007 0 -.000337 -.000037 0.00002 -.000101 -.000063 -.000017
+0 0 0 0 0 0 0 0 0 0 0.000001 -.000001 -.000006 -.000004 0.000001 -.000003 0.000008
+-.000003 -.000014 -.000021 -.000005 0 0 0 0 0 0 -.000004 -.00001 0 0 0.000001 0
+-.000036 -.000049 0.000002 0 0.000021 0
+0 0 0 0 0 0 0 0 0 0 0 0 0 -.000001 0 0.000001 0 0.000001 0.000001 -.000005 -.000002
+0 0 0 0 0 0 0.000001 -.000001 0 0 0 0 0.000001 -.00001 0 0.000002 -.000002 0
+0 0 0.02602 0 -.009494 0.011844 0 0.009494 0.011844 -.01144 -.008668 0.0109 0.020374
+0.008813 0.00965 -.05431 -.014681 -.013306 0.068267 0.01546 -.014054 0 0.003002
+0.003743 0 -.003002 0.003743 0.073218 0.005006 -.031989 -.006742 -.005838 -.032173
+0.305716 -.067455 -.080846 -.183198 0.028431 -.079068
+-.001464 0 0 -.000666 0 0 -.000666 0 0 -.002839 0.001008 -.004866 -.007955 0.000319
+0.005619 -.009653 0.006629 -.006452 -.015636 0.005072 0.007172 0.000055 0 0 0.000055
+0 0 -.008367 0.013627 0.000447 -.005818 0.000339 -.0014 -.008956 0.066123 0.000457
+-.013816 0.039357 -.002587
+0 0 -.000023 0 0 -.000016 0 0 -.000016 0.000942 0.000082 0.000097 0.000137 0.000938
+-.000966 0.003048 -.000254 -.000379 -.000461 0.002911 -.000831 0 0 0 0 0 0 -.001856
+0.001659 0.001649 0.001032 0.001188 0.001242 -.002508 0.019411 0.004684 0.006522
+-.007059 0.004167
+0 0 0 0 0 0 0 0 0 -.000015 -.000216 0.000048 0.000002 -.000496 -.000021 -.000007
+-.000862 0.000062 -.000206 -.00102 -.000064 0 0 0 0 0 0 -.000476 -.000357 0.000315
+0.000137 -.000299 -.000094 -.004535 -.000118 0.000879 -.002022 -.001645 -.000422
+0 0 -.000001 0 0 0 0 0 0 -.000011 0.000018 -.000013 -.000009 0.000024 0.000019
+-.000071 0.000096 -.000047 -.000029 -.00002 0.000043 0 0 0 0 0 0 -.000031 -.000103
+0.000041 -.00004 0.00002 0 -.000884 -.000444 0.000201 0.000116 0.000434 0.000052
+0 0 0 0 0 0 0 0 0 0.000003 0 0.000004 0.00001 0.000002 -.000014 0.000032 0.000004
+0.000009 0.00004 0 -.000028 0 0 0 0 0 0 0.000012 -.000012 -.000003 0.000006 0.000002
+0.000002 0 -.000198 0.000001 0.000078 -.000065 0.000012
+0 0 0 0 0 0 0 0 0 0 0 0 0.000001 0 0.000001 -.000003 -.000004 0.000001 0.000002 0
+0.000002 0 0 0 0 0 0 0.000003 0 -.000002 0 -.000001 0 0.000022 -.00003 -.000006
+-.000015 -.000001 -.000004
+0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.000001 0 0 0.000002 0 0 0 0 0 0 0 0 0 0 0 0 0
+0.000007 0 -.000001 0.000001 0.000002 0
+"""
+_NHARM = 8
+
+
+def _template_from_model() -> np.ndarray:
+    """``(17, 13, 3)`` Fourier coefficients computed from :func:`gaitfit.model.body_joints`
+    (JAX); used to (re)generate ``_TEMPLATE_COEF`` and by the tests to check it."""
+    import jax
+
+    from .model import body_joints
+    from .params import WalkerParams
+
+    phis = np.arange(_NPH) / _NPH
+    p = WalkerParams()
+    t3 = np.asarray(jax.vmap(lambda f: body_joints(p, f))(phis), float)
+    F = np.fft.rfft(t3, axis=0) / _NPH
+    k = _NHARM
+    return np.concatenate([F[:1].real, 2 * F[1 : k + 1].real, -2 * F[1 : k + 1].imag])
+
+
 def _template3d() -> np.ndarray:
     """``(360, 13, 3)`` joints of the default (Table 3) walker relative to Cm, torso units,
-    body world axes (x forward, y up, z right), one row per degree of gait phase."""
+    body world axes (x forward, y up, z right), one row per degree of gait phase; from the
+    stored Fourier coefficients (numpy only, no JAX at track time)."""
     global _TEMPLATE
     if _TEMPLATE is None:
-        import jax
-
-        from .model import body_joints
-        from .params import WalkerParams
-
-        phis = np.arange(_NPH) / _NPH
-        p = WalkerParams()
-        _TEMPLATE = np.asarray(jax.jit(jax.vmap(lambda f: body_joints(p, f)))(phis), float)
+        c = np.array(_TEMPLATE_COEF.split(), float).reshape(2 * _NHARM + 1, 13, 3)
+        ang = 2 * np.pi * np.outer(np.arange(_NPH) / _NPH, np.arange(1, _NHARM + 1))
+        _TEMPLATE = (
+            c[0]
+            + np.einsum("pk,kjc->pjc", np.cos(ang), c[1 : _NHARM + 1])
+            + np.einsum("pk,kjc->pjc", np.sin(ang), c[_NHARM + 1 :])
+        )
     return _TEMPLATE
 
 
@@ -417,26 +503,53 @@ def _masked_median(v, w):
     return np.where((k > 0)[..., None], med, 0.0)
 
 
-def _align_cost(D, T, cap):
-    """Chamfer cost of detections ``D (n, 2)`` against templates ``T (..., 13, 2)``.
+def _pad(dets, frames, keep=None):
+    """Detections of ``frames`` as a padded ``(F, n, 2)`` array and an ``(F, n)`` mask;
+    ``keep(t)``: optional per-frame boolean selection of the detections."""
+    sel = [dets[t] if keep is None else dets[t][keep(t)] for t in frames]
+    n = max((len(d) for d in sel), default=0)
+    D = np.zeros((len(sel), max(n, 1), 2))
+    M = np.zeros((len(sel), max(n, 1)), bool)
+    for i, d in enumerate(sel):
+        D[i, : len(d)] = d
+        M[i, : len(d)] = True
+    return D, M
 
-    Both in torso units.  The template is translated (median alignment, then two
-    robust refinements); returns cost ``(...)`` and translation ``(..., 2)``.
+
+def _align(D, M, T, cap):
+    """Chamfer cost of detections against templates, batched over frames.
+
+    ``D (F, n, 2)`` detections with mask ``M (F, n)``; ``T (F or 1, P, 13, 2)`` templates;
+    all in torso units.  Each template is translated (median alignment, then three
+    robust refinements).  Returns cost ``(F, P)`` and translation ``(F, P, 2)``.
     """
-    shift = np.median(D, axis=0) - np.median(T, axis=-2)  # (..., 2)
-    for _ in range(3):
+    shift = _masked_median(D, M)[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
+    Dx, Dy = D[:, None, None, :, 0], D[:, None, None, :, 1]
+    inval = ~M[:, None, None, :]
+    cap2 = cap * cap
+    for it in range(4):
         Tt = T + shift[..., None, :]
-        d = np.linalg.norm(Tt[..., :, None, :] - D[None, :, :], axis=-1)  # (..., 13, n)
-        nn = np.argmin(d, axis=-2)  # nearest template joint per detection (..., n)
-        res = D - np.take_along_axis(Tt, nn[..., None], axis=-2)  # (..., n, 2)
-        dn = np.take_along_axis(d, nn[..., None, :], axis=-2)[..., 0, :]
-        w = dn < cap
-        upd = _masked_median(res, w)
-        shift = shift + np.where(np.isfinite(upd), upd, 0.0)
-    Tt = T + shift[..., None, :]
-    d = np.minimum(np.linalg.norm(Tt[..., :, None, :] - D[None, :, :], axis=-1), cap)
-    cost = d.min(axis=-1).mean(axis=-1) + d.min(axis=-2).mean(axis=-1)
+        dx = Dx - Tt[..., :, None, 0]  # (F, P, 13, n)
+        dy = Dy - Tt[..., :, None, 1]
+        d2 = dx * dx + dy * dy
+        d2[np.broadcast_to(inval, d2.shape)] = np.inf
+        if it == 3:
+            break
+        nn = np.argmin(d2, axis=-2)[..., None, :]  # nearest joint per detection
+        res = np.stack(
+            [np.take_along_axis(dx, nn, -2)[..., 0, :], np.take_along_axis(dy, nn, -2)[..., 0, :]],
+            axis=-1,
+        )  # (F, P, n, 2)
+        w = np.take_along_axis(d2, nn, -2)[..., 0, :] < cap2
+        shift = shift + _masked_median(res, w)
+    d = np.sqrt(np.minimum(d2, cap2))
+    nv = np.maximum(M.sum(axis=1), 1)[:, None]
+    cost = (d.min(axis=-2) * M[:, None, :]).sum(axis=-1) / nv + d.min(axis=-1).mean(axis=-1)
     return cost, shift
+
+
+def _chunks(n, size):
+    return [slice(i, min(i + size, n)) for i in range(0, n, size)]
 
 
 class TrackResult(NamedTuple):
@@ -468,22 +581,14 @@ class TrackResult(NamedTuple):
     labels: dict
 
 
-def _fit_view(dets, ids, lengths, scale, sample):
-    """Search azimuth (deg) on sample frames; returns the best azimuth."""
-    cap = 0.3
+def _fit_view(D, M):
+    """Azimuth (deg) minimising the template cost on the sample frames ``D``, ``M``."""
 
     def score(az_list):
         out = []
         for az in az_list:
-            T = _template2d(az)[::10]  # 36 phases
-            tot = 0.0
-            for t in sample:
-                D = dets[t][lengths[ids[t]] >= 5] / scale
-                if len(D) < 4:
-                    continue
-                c, _ = _align_cost(D, T, cap)
-                tot += c.min()
-            out.append(tot)
+            c, _ = _align(D, M, _template2d(az)[None, ::10], 0.3)  # 36 phases
+            out.append(c.min(axis=1).sum())
         return np.array(out)
 
     coarse = np.arange(0.0, 360.0, 15.0)
@@ -492,48 +597,35 @@ def _fit_view(dets, ids, lengths, scale, sample):
     return float(fine[np.argmin(score(fine))] % 360.0)
 
 
-def _fit_rhythm(dets, ids, lengths, scale, az, n_frames):
-    """Per-frame phase at ``az``, then a constant rhythm ``phi_t = phi0 + f t``."""
-    T = _template2d(az)[::5]  # 72 phases
-    cap = 0.3
-    frames = np.arange(n_frames)
-    step = max(1, n_frames // 300)
-    ph, tt, wt = [], [], []
-    for t in frames[::step]:
-        D = dets[t][lengths[ids[t]] >= 3] / scale
-        if len(D) < 4:
-            continue
-        c, _ = _align_cost(D, T, cap)
-        k = int(np.argmin(c))
-        ph.append(k / 72.0)
-        tt.append(t)
-        wt.append(max(np.partition(c, 3)[3] - c[k], 1e-3))
-    if len(ph) < 3:
-        raise GaitfitError("too few frames with dots to find the gait; track a longer video")
-    ph, tt, wt = np.array(ph), np.array(tt, float), np.array(wt)
+def _fit_rhythm(D, M, tt, az):
+    """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
+    ``phi_t = phi0 + f t`` (cycles, f in cycles per frame)."""
+    T = _template2d(az)[None, ::5]  # 72 phases
+    cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
+    c = np.concatenate(cs) if cs else np.zeros((0, 72))
+    k = np.argmin(c, axis=1)
+    ph = k / 72.0
+    wt = np.maximum(np.partition(c, 3, axis=1)[:, 3] - c[np.arange(len(c)), k], 1e-3)
+    tt = np.asarray(tt, float)
+    n_frames = tt.max() + 1
     # doubled angle: robust to the left/right (half-cycle) ambiguity of a side view
     periods = np.exp(np.linspace(np.log(8.0), np.log(max(16.0, 4.0 * n_frames)), 3000))
     f = 1.0 / periods
-    z = (wt * np.exp(4j * np.pi * ph)) @ np.exp(-4j * np.pi * np.outer(tt, f))
+    zph = wt * np.exp(4j * np.pi * ph)
+    z = zph @ np.exp(-4j * np.pi * np.outer(tt, f))
     fbest = f[np.argmax(np.abs(z))]
     fine = fbest * (1 + np.linspace(-0.02, 0.02, 201))
-    z = (wt * np.exp(4j * np.pi * ph)) @ np.exp(-4j * np.pi * np.outer(tt, fine))
+    z = zph @ np.exp(-4j * np.pi * np.outer(tt, fine))
     kb = int(np.argmax(np.abs(z)))
     fbest = fine[kb]
     phi0 = np.angle(z[kb]) / (4 * np.pi)
     # choose phi0 or phi0 + 1/2 by template cost
     Tf = _template2d(az)
+    sub = np.arange(0, len(tt), max(1, len(tt) // 40))
     costs = []
     for off in (0.0, 0.5):
-        tot = 0.0
-        for t in tt[:: max(1, len(tt) // 40)].astype(int):
-            D = dets[t][lengths[ids[t]] >= 3] / scale
-            if len(D) < 4:
-                continue
-            k = int(np.rint((phi0 + off + fbest * t) % 1.0 * _NPH)) % _NPH
-            c, _ = _align_cost(D, Tf[k], cap)
-            tot += float(c)
-        costs.append(tot)
+        kk = np.rint((phi0 + off + fbest * tt[sub]) % 1.0 * _NPH).astype(int) % _NPH
+        costs.append(_align(D[sub], M[sub], Tf[kk][:, None], 0.3)[0].sum())
     phi0 = phi0 + (0.5 if costs[1] < costs[0] else 0.0)
     return float(phi0), float(fbest)
 
@@ -541,14 +633,24 @@ def _fit_rhythm(dets, ids, lengths, scale, az, n_frames):
 def label_tracks(dets, ids, *, fps: float = 30.0):
     """Label tracklets as joints.  Returns ``(labels, confidence, azimuth, period)``.
 
-    ``dets``/``ids``: per-frame detections (px) and tracklet ids from :func:`link`.
+    ``dets``/``ids``: per-frame detections (px) and tracklet ids from :func:`link`;
+    ``labels`` maps tracklet id to joint index, ``confidence`` is ``(13,)`` in 0..1,
+    azimuth in degrees, period in frames.
     """
+    lab = _label(dets, ids)
+    return lab["labels"], lab["confidence"], lab["azimuth"], 1.0 / lab["f"]
+
+
+def _label(dets, ids):
+    """View, rhythm and tracklet labels; a dict (see :func:`label_tracks`) that also holds
+    the per-frame template model used to label stray detections (:func:`_fill`)."""
     n_frames = len(dets)
     nid = int(max((i.max() for i in ids if len(i)), default=-1)) + 1
     lengths = np.bincount(np.concatenate([i for i in ids] + [np.zeros(0, int)]), minlength=nid)
     # scale: vertical extent of the figure vs the template's (head to lowest ankle)
+    step = max(1, n_frames // 400)
     ext = []
-    for t in range(n_frames):
+    for t in range(0, n_frames, step):
         D = dets[t][lengths[ids[t]] >= 5]
         if len(D) >= 5:
             ext.append(np.ptp(D[:, 1]))
@@ -557,10 +659,21 @@ def label_tracks(dets, ids, *, fps: float = 30.0):
     t3 = _template3d()
     text = float(np.median(t3[:, 0, 1] - t3[:, [11, 12], 1].min(axis=1)))
     scale = float(np.median(ext)) / text
-    sample = np.linspace(0, n_frames - 1, min(n_frames, 24)).astype(int)
-    az = _fit_view(dets, ids, lengths, scale, sample)
-    phi0, f = _fit_rhythm(dets, ids, lengths, scale, az, n_frames)
-    votes, az, phi0 = _vote(dets, ids, nid, scale, az, phi0, f)
+    # view: 24 frames spread over the video, persistent dots only
+    sample = np.unique(np.linspace(0, n_frames - 1, min(n_frames, 24)).astype(int))
+    D, M = _pad(dets, sample, lambda t: lengths[ids[t]] >= 5)
+    good = M.sum(axis=1) >= 4
+    if not good.any():
+        raise GaitfitError("too few frames with dots to find the gait; track a longer video")
+    az = _fit_view(D[good] / scale, M[good])
+    # rhythm: up to ~240 frames
+    tt = np.arange(0, n_frames, max(1, n_frames // 240))
+    D, M = _pad(dets, tt, lambda t: lengths[ids[t]] >= 3)
+    good = M.sum(axis=1) >= 4
+    if good.sum() < 3:
+        raise GaitfitError("too few frames with dots to find the gait; track a longer video")
+    phi0, f = _fit_rhythm(D[good] / scale, M[good], tt[good], az)
+    votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f)
     labels, conf = _assign(votes, lengths, ids, n_frames)
     # left/right: the side nearer the camera is hidden less often
     pres = np.zeros(13)
@@ -578,36 +691,118 @@ def label_tracks(dets, ids, *, fps: float = 30.0):
             swap = True
         lr_conf = float(np.clip(0.5 + 10.0 * abs(asym), 0.5, 1.0))
     else:
-        swap = np.sin(np.deg2rad(az)) < 0  # front/back: assume facing the camera
+        swap = bool(np.sin(np.deg2rad(az)) < 0)  # front/back: assume facing the camera
         lr_conf = 0.75
     if swap:
         labels = {k: int(_MIRROR[j]) for k, j in labels.items()}
         conf = conf[_MIRROR]
+        Tt = Tt[:, _MIRROR]
         az = (-az) % 360.0
     conf = conf * np.where(np.arange(13) == 0, 1.0, lr_conf)
-    return labels, conf, az, 1.0 / f
+    return dict(labels=labels, confidence=conf, azimuth=az, f=f, model=Tt, phase=phase, scale=scale)
 
 
 def _vote(dets, ids, nid, scale, az, phi0, f):
-    """Per-frame assignment of dots to template joints; votes ``(tracklets, 13)``."""
-    Tf = _template2d(az) * scale
+    """Per-frame assignment of dots to template joints.
+
+    Returns votes ``(tracklets, 13)``, the fitted template of every frame ``(frames, 13,
+    2)`` (px, at the frame's smoothed phase, translated to its dots) and that phase
+    (cycles, ``(frames,)``).
+    """
+    n_frames = len(dets)
+    Tf = _template2d(az)
     cap = 0.25 * scale
+    tt = np.arange(n_frames)
+    k0 = np.rint((phi0 + f * tt) % 1.0 * _NPH).astype(int) % _NPH
+    loc = np.arange(-6, 7, 3)  # local phase refinement (deg)
+    best = np.zeros(n_frames)
+    shift = np.zeros((n_frames, 2))
+    for s in _chunks(n_frames, 128):
+        D, M = _pad(dets, tt[s])
+        ks = (k0[s, None] + loc) % _NPH
+        c, sh = _align(D / scale, M, Tf[ks], 0.3)
+        b = np.argmin(c, axis=1)
+        best[s] = loc[b]
+        shift[s] = sh[np.arange(len(b)), b]
+    # a smooth phase (the rhythm may drift): running mean of the per-frame refinements
+    from scipy.ndimage import uniform_filter1d
+
+    counts = np.array([len(d) for d in dets])
+    off = uniform_filter1d(np.where(counts >= 4, best, 0.0), 31, mode="nearest")
+    phase = phi0 + f * tt + off / _NPH
+    kp = np.rint(phase % 1.0 * _NPH).astype(int) % _NPH
+    kb = (k0 + best.astype(int)) % _NPH
+    Tt = Tf[kb] * scale + shift[:, None, :] * scale  # (frames, 13, 2) px
     votes = np.zeros((nid, 13))
-    for t in range(len(dets)):
+    for t in range(n_frames):
         D = dets[t]
         if len(D) == 0:
             continue
-        k = int(np.rint((phi0 + f * t) % 1.0 * _NPH)) % _NPH
-        ks = (k + np.arange(-6, 7, 3)) % _NPH  # local phase refinement
-        c, sh = _align_cost(D / scale, Tf[ks] / scale, 0.3)
-        b = int(np.argmin(c))
-        Tt = Tf[ks[b]] + sh[b] * scale
-        d = np.linalg.norm(D[:, None, :] - Tt[None, :, :], axis=-1)  # (n, 13)
+        d = np.linalg.norm(D[:, None, :] - Tt[t][None, :, :], axis=-1)  # (n, 13)
         aug = np.concatenate([d, np.full((len(D), len(D)), cap)], axis=1)
         r, cidx = linear_sum_assignment(aug)
         m = cidx < 13
         np.add.at(votes, (ids[t][r[m]], cidx[m]), 1.0)
-    return votes, az, phi0
+    return votes, (Tf[kp] + shift[:, None, :]) * scale, phase
+
+
+def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0)):
+    """Label stray detections (of tracklets too short to vote) against a periodic model.
+
+    ``lab``: per-frame joint index of each detection (-1 = unlabelled), updated in place.
+    The model of joint j in frame t is the template ``model[t, j]`` (px) plus a residual
+    that is a Fourier series (``nharm`` harmonics) in the gait phase ``phase[t]``, fitted
+    to the labelled positions, plus a per-frame translation; each frame's unlabelled dots
+    go to its empty joints by Hungarian assignment within a gate of
+    ``clip(1.5 + 4 sd, *gate)`` px (sd: the joint's robust residual sd).  Joints with too
+    few labelled frames are not filled.
+    """
+    n = len(dets)
+    L = np.full((n, 13, 2), np.nan)
+    for t in range(n):
+        ok = lab[t] >= 0
+        L[t, lab[t][ok]] = dets[t][ok]
+    ang = 2 * np.pi * np.outer(phase, np.arange(1, nharm + 1))
+    B = np.concatenate([np.ones((n, 1)), np.cos(ang), np.sin(ang)], axis=1)  # (n, 2K+1)
+    have = np.isfinite(L[..., 0])
+    fit = have.sum(axis=0) >= max(12, 3 * B.shape[1])
+    delta = np.zeros((n, 2))
+    R = np.zeros((n, 13, 2))
+    sd = np.full(13, np.inf)
+    for _ in range(2):
+        Y = L - model - delta[:, None, :]
+        for j in np.nonzero(fit)[0]:
+            v = have[:, j]
+            w = v.copy()
+            for _ in range(2):
+                coef = np.linalg.lstsq(B[w], Y[w, j], rcond=None)[0]
+                e = np.linalg.norm(Y[v, j] - B[v] @ coef, axis=1)
+                mad = 1.4826 * np.median(e) + 0.1
+                w = v.copy()
+                w[v] = e < 3.0 * mad + 0.5
+            R[:, j] = B @ coef
+            sd[j] = mad
+        P = model + R
+        dd = L - P
+        cnt = have.sum(axis=1)
+        med = (
+            np.nanmedian(np.where(have[..., None], dd, np.nan), axis=1) if have.any() else dd[:, 0]
+        )
+        delta = np.where((cnt >= 3)[:, None], np.nan_to_num(med), 0.0)
+    P = model + R + delta[:, None, :]
+    g = np.clip(1.5 + 4.0 * sd, *gate)
+    for t in range(n):
+        free = np.nonzero(lab[t] < 0)[0]
+        empty = np.nonzero(fit & ~have[t])[0]
+        if not len(free) or not len(empty):
+            continue
+        d = np.linalg.norm(dets[t][free, None, :] - P[t, empty][None], axis=-1)
+        big = 1e6
+        c = np.where(d < g[empty][None, :], d, big)
+        r, k = linear_sum_assignment(c)
+        ok = c[r, k] < big
+        lab[t][free[r[ok]]] = empty[k[ok]]
+    return lab
 
 
 def _assign(votes, lengths, ids, n_frames):
@@ -664,8 +859,14 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
         raise GaitfitError(f"fps must be a positive number, got {fps}")
     lk = _Linker()
     dets, ids, alts = [], [], []
+    sig = sigma
     for t, fr in enumerate(frames):
-        d = detect(fr, sigma=sigma)
+        if sig is None:  # measure the dot size on the first frame with dots, then fix it
+            d, info = detect(fr, return_info=True)
+            if len(d) >= 3:
+                sig = info["sigma"]
+        else:
+            d = detect(fr, sigma=sig)
         dets.append(d)
         ids.append(lk.step(t, d))
         alts.append(lk.alt)
@@ -682,21 +883,30 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
             f"only {int(np.median(counts))} dots per frame (median); a point-light walker "
             "needs at least 5 visible joints to be labelled"
         )
-    labels, conf, az, period = label_tracks(dets, ids, fps=fps)
+    lab = _label(dets, ids)
+    labels, conf, az = lab["labels"], lab["confidence"], lab["azimuth"]
+    period = 1.0 / lab["f"]
     c = np.cos(np.deg2rad(az))
     far = "l_" if c > 0.3 else ("r_" if c < -0.3 else None)
+    nid = int(max((i.max() for i in ids if len(i)), default=-1)) + 1
+    lut = np.full(nid + 1, -1)  # tracklet id -> joint (-1: none; index nid: no alt)
+    for k, j in labels.items():
+        lut[k] = j
+    per_det = []
+    for t in range(n):
+        j = lut[ids[t]] if len(ids[t]) else np.zeros(0, int)
+        if far and len(j):
+            ja = lut[np.where(alts[t] >= 0, alts[t], nid)]
+            # one dot where two were predicted: the far one is the hidden one
+            far_j = np.array([JOINTS[x].startswith(far) if x >= 0 else False for x in ja])
+            flip = (j >= 0) & (ja >= 0) & (ja == _MIRROR[np.maximum(j, 0)]) & far_j
+            j = np.where(flip, ja, j)
+        per_det.append(j.copy())
+    per_det = _fill(dets, per_det, lab["model"], lab["phase"])
     pos = np.full((n, 13, 2), np.nan)
     for t in range(n):
-        if len(ids[t]) == 0:
-            continue
-        for di, k in enumerate(ids[t]):
-            j = labels.get(int(k))
-            if j is None:
-                continue
-            ja = labels.get(int(alts[t][di]), -1)
-            if far and ja == _MIRROR[j] and JOINTS[j].startswith(far):
-                j = ja  # one dot where two were predicted: the far one is the hidden one
-            pos[t, j] = dets[t][di]
+        ok = per_det[t] >= 0
+        pos[t, per_det[t][ok]] = dets[t][ok]
     traj = Trajectory.from_array(pos, fps=float(fps), units="px", coords="image")
     nt = int(np.any(np.isfinite(pos[..., 0]), axis=0).sum())
     return TrackResult(
@@ -722,6 +932,11 @@ def read_frames(path) -> Iterator[np.ndarray]:
     cap = cv2.VideoCapture(str(p))
     if not cap.isOpened():
         raise GaitfitError(f"{p.name} is not a video OpenCV can open; convert it to MP4 or AVI")
+    # a grey stream (FFV1/raw Y800, as gaitfit render writes) is read as is, without the
+    # grey -> BGR -> grey round trip (3x faster decoding)
+    pix = int(cap.get(cv2.CAP_PROP_CODEC_PIXEL_FORMAT) or 0)
+    if pix > 0 and pix.to_bytes(4, "little") in (b"Y800", b"GREY", b"Y8  ", b"GRAY"):
+        cap.set(cv2.CAP_PROP_CONVERT_RGB, 0)
     try:
         first = True
         while True:
