@@ -14,6 +14,11 @@ Visibility of a joint in a frame is the product of: the occlusion option (``"non
 ``"depth"``: hidden behind a capsule model of the body; ``"cutting"``: the Cutting (1978b)
 schedule), the ``mask`` preset, random drops (``drop``), and the dot lying in the image.
 :func:`render_truth` returns exactly the positions and visibility used for the frames.
+
+Departure from Cutting: his walker never drew the left shoulder and the left hip; with
+``occlusion="cutting"`` they are drawn in every frame here (so that all 13 joints can be
+tracked and scored), and only the scheduled joints (left ankle, knee, wrist, elbow, right
+hip) come and go.  Combine with ``mask`` to hide them as Cutting did.
 """
 
 from __future__ import annotations
@@ -269,7 +274,8 @@ def render_truth(
 
     ``follow``: keep the pelvis at the image centre (else a fixed camera at
     ``camera.target`` or the mean pelvis).  ``occlusion``: ``"none"``, ``"depth"``,
-    ``"cutting"``.  ``phase``: gait phase per frame in cycles (for ``"cutting"``; default
+    ``"cutting"`` (:func:`cutting_schedule`; the left shoulder and left hip, never drawn by
+    Cutting, are always visible here).  ``phase``: gait phase per frame in cycles (for ``"cutting"``; default
     estimated by :func:`gait_phase`).  ``drop``: fraction of dots removed at random;
     ``spurious``: extra dots per frame at random places near the walker.
     """

@@ -746,7 +746,7 @@ def _vote(dets, ids, nid, scale, az, phi0, f):
     return votes, (Tf[kp] + shift[:, None, :]) * scale, phase
 
 
-def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0)):
+def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0):
     """Label stray detections (of tracklets too short to vote) against a periodic model.
 
     ``lab``: per-frame joint index of each detection (-1 = unlabelled), updated in place.
@@ -791,6 +791,11 @@ def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0)):
         delta = np.where((cnt >= 3)[:, None], np.nan_to_num(med), 0.0)
     P = model + R + delta[:, None, :]
     g = np.clip(1.5 + 4.0 * sd, *gate)
+    # labels far off the model (a tracklet that wandered onto another dot): withdrawn
+    far = have & fit[None, :] & (np.linalg.norm(L - P, axis=-1) > reject * g[None, :])
+    for t in np.nonzero(far.any(axis=1))[0]:
+        lab[t][np.isin(lab[t], np.nonzero(far[t])[0])] = -1
+        have[t, far[t]] = False
     for t in range(n):
         free = np.nonzero(lab[t] < 0)[0]
         empty = np.nonzero(fit & ~have[t])[0]

@@ -211,20 +211,34 @@ def test_limb_motion_unlike_table3(kind, az):
     assert within >= 0.98, (kind, az, within)
 
 
-# The acceptance asks >= 95 % correct; measured 98.9 % at 45 deg but only ~93 % in the
-# side view (many short tracklets of fast ankles go unlabelled, NaN), so the side view is
-# held to 92 % here: a known shortfall, reported, not hidden.
-@pytest.mark.parametrize(("az", "need"), [(0, 0.92), (45, 0.95)])
-def test_spurious_and_dropped_dots(az, need):
-    res, truth = _video(pattern("1.10-4.00"), az, cycles=5, spurious=2, drop=0.2, seed=5)
+# Acceptance: >= 95 % of (frame, joint) correct with 2 spurious dots per frame and 20 %
+# dropped, on several seeds (measured 97-99 % side, 98.6-99.6 % at 45 deg).
+@pytest.mark.parametrize(("az", "seed"), [(0, 5), (0, 1), (0, 7), (45, 5), (45, 2)])
+def test_spurious_and_dropped_dots(az, seed):
+    res, truth = _video(pattern("1.10-4.00"), az, cycles=5, spurious=2, drop=0.2, seed=seed)
     correct, _, _, _ = _score(res, truth)
-    assert correct >= need, correct
+    assert correct >= 0.95, correct
     P = np.asarray(res.trajectory.positions)
     hidden = ~truth.visible
     near_truth = np.linalg.norm(P - truth.positions, axis=-1) < 1.0
     # a dropped dot is never invented (NaN, or at worst another dot's position)
     assert near_truth[hidden].sum() == 0
     assert np.isnan(P[..., 0][hidden]).mean() > 0.95  # else another dot mislabelled
+
+
+def test_template_coefficients_match_model():
+    """The stored numpy template (no JAX at track time) is the model's default walker."""
+    from gaitfit.track import _TEMPLATE_COEF, _template3d, _template_from_model
+
+    stored = np.array(_TEMPLATE_COEF.split(), float).reshape(-1, 13, 3)
+    np.testing.assert_allclose(stored, _template_from_model(), atol=1e-6)
+    import jax
+
+    from gaitfit.model import body_joints
+
+    phis = np.arange(0, 360, 7) / 360.0
+    ref = np.asarray(jax.vmap(lambda f: body_joints(WalkerParams(), f))(phis))
+    np.testing.assert_allclose(_template3d()[::7], ref, atol=1e-5)  # torso units
 
 
 def test_noisy_non_square_front_view():
@@ -297,3 +311,48 @@ def test_bad_inputs(tmp_path):
     # nothing was written next to the inputs
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(["notes.mp4", "empty.mkv", "garbage.avi", "black.mkv", "three.mkv"])
+
+
+# ------------------------------------------------------------------ bundled demo videos
+def _make_videos():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "make_videos.py"
+    spec = importlib.util.spec_from_file_location("_make_videos", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_bundled_videos_match_script():
+    from gaitfit.track import read_frames
+
+    mv = _make_videos()
+    files = [mv.OUT / mv.video_name(n) for n in PATTERNS]
+    assert all(f.is_file() for f in files)
+    total = sum(f.stat().st_size + f.with_name(f.stem + "_truth.npz").stat().st_size for f in files)
+    assert total < 3 * 2**20, total  # all nine videos with their truth < 3 MiB
+    name = PATTERNS[1]
+    frames, truth = mv.render(name)
+    vid = mv.OUT / mv.video_name(name)
+    got = list(read_frames(vid))
+    want = list(frames)
+    assert len(got) == len(want) and got[0].shape == (480, 640) and got[0].dtype == np.uint8
+    diff = np.abs(np.array(got, int) - np.array(want, int))
+    assert diff.max() <= 1 and (diff > 0).mean() < 1e-4  # FFV1 is lossless; 1 level: erf
+    z = np.load(vid.with_name(vid.stem + "_truth.npz"))
+    np.testing.assert_allclose(z["positions"], truth.positions, atol=1e-6)
+    np.testing.assert_array_equal(z["visible"], truth.visible)
+    assert list(z["joints"]) == list(JOINTS) and float(z["fps"]) == 30.0
+
+
+def test_bundled_videos_labelled_within_1px():
+    mv = _make_videos()
+    for name in PATTERNS:
+        vid = mv.OUT / mv.video_name(name)
+        z = np.load(vid.with_name(vid.stem + "_truth.npz"))
+        P = np.asarray(track_video(vid, progress=False).positions)
+        V = z["visible"]
+        ok = np.isfinite(P[..., 0]) & (np.linalg.norm(P - z["positions"], axis=-1) < 1.0)
+        assert ok[V].mean() >= 0.98, (name, ok[V].mean())  # measured 99.5-99.8 %
