@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import warnings
@@ -28,6 +29,25 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):  # noqa: D401
         raise GaitfitError(f"{message} (see '{self.prog} --help')")
+
+
+def _finite(text: str) -> float:
+    """argparse type: a finite number (``nan`` and ``inf`` are refused)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
+def _positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    v = _finite(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
 
 
 def _fmt(examples: str) -> str:
@@ -73,10 +93,10 @@ gaitfit synth --pattern 1.04-1.00 --torso-length 500 --units mm --out a.c3d
 """,
     )
     s.add_argument("--pattern", required=True, help="Table 4 designation, e.g. 1.10-4.00")
-    s.add_argument("--exaggerate", type=float, default=0.0, metavar="PCT")
-    s.add_argument("--cycles", type=float, default=3.0)
-    s.add_argument("--fps", type=float, default=30.0)
-    s.add_argument("--torso-length", type=float, default=1.0, help="output units per torso")
+    s.add_argument("--exaggerate", type=_finite, default=0.0, metavar="PCT")
+    s.add_argument("--cycles", type=_finite, default=3.0)
+    s.add_argument("--fps", type=_finite, default=30.0)
+    s.add_argument("--torso-length", type=_finite, default=1.0, help="output units per torso")
     s.add_argument("--units", default=None, help="unit name written with the data")
     s.add_argument("--out", required=True, help="FILE (.csv .npz .c3d .trc)")
 
@@ -89,11 +109,11 @@ gaitfit render walker.csv --azimuth 0 --elevation 10 --size 640x480 --noise 3 --
 """,
     )
     r.add_argument("traj")
-    r.add_argument("--azimuth", type=float, default=45.0, metavar="DEG")
-    r.add_argument("--elevation", type=float, default=0.0, metavar="DEG")
+    r.add_argument("--azimuth", type=_finite, default=45.0, metavar="DEG")
+    r.add_argument("--elevation", type=_finite, default=0.0, metavar="DEG")
     r.add_argument("--size", default="640x480", metavar="WxH")
-    r.add_argument("--noise", type=float, default=0.0, metavar="SD")
-    r.add_argument("--dot-sigma", type=float, default=2.0, metavar="PX")
+    r.add_argument("--noise", type=_finite, default=0.0, metavar="SD")
+    r.add_argument("--dot-sigma", type=_finite, default=2.0, metavar="PX")
     r.add_argument(
         "--occlusion", choices=["none", "depth", "cutting"], default="none", help="dot occlusion"
     )
@@ -126,7 +146,7 @@ gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
     a.add_argument("--json", default=None, metavar="FILE|-")
     a.add_argument("--jsonl", default=None, metavar="FILE|-")
     a.add_argument("--plot", default=None, metavar="OUT.png")
-    a.add_argument("--period", type=float, default=None, metavar="SECONDS")
+    a.add_argument("--period", type=_positive, default=None, metavar="SECONDS")
     a.add_argument("--joints", default=None, help="comma-separated subset of joints to fit")
     a.add_argument("--asf", default=None, help="skeleton .asf for an .amc input")
 
@@ -139,10 +159,10 @@ gaitfit roundtrip --pattern 0.98-0.25 --azimuth 45 --noise 3 --json -
 """,
     )
     rt.add_argument("--pattern", required=True)
-    rt.add_argument("--exaggerate", type=float, default=0.0, metavar="PCT")
-    rt.add_argument("--azimuth", type=float, default=None, metavar="DEG")
-    rt.add_argument("--noise", type=float, default=0.0, metavar="SD")
-    rt.add_argument("--cycles", type=float, default=3.0)
+    rt.add_argument("--exaggerate", type=_finite, default=0.0, metavar="PCT")
+    rt.add_argument("--azimuth", type=_finite, default=None, metavar="DEG")
+    rt.add_argument("--noise", type=_finite, default=0.0, metavar="SD")
+    rt.add_argument("--cycles", type=_finite, default=3.0)
     rt.add_argument("--seed", type=int, default=0)
     rt.add_argument("--json", default=None, metavar="FILE|-")
 

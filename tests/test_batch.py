@@ -230,7 +230,7 @@ def test_parquet_output_with_journal(tmp_path, walkers, scheduler):
     )
 
 
-# ---- a LocalCluster of spawned workers (after the cache is warm) ------------------------------------------------
+# ---- a LocalCluster of spawned workers (after the cache is warm) ---------------------
 @pytest.mark.timeout(240)
 def test_local_cluster_isolates_failures(tmp_path, walkers, capsys):
     bad = tmp_path / "bad.csv"
