@@ -8,7 +8,8 @@
    tracks vs trackpy.link (search_range 45, memory 5) on the same detections; label
    accuracy (visible within 1 px, hidden NaN) and identity swaps.
 3. Throughput of all of track (decode a lossless FFV1 video, detect, link, label) in
-   frames/s on one core, vs trackpy locate + link on the same frames.
+   frames/s on one core (median of ``--repeat`` runs), vs trackpy locate + link on the
+   same frames (decode excluded for trackpy); the ratio is ours / trackpy's.
 
 Run:  OMP_NUM_THREADS=1 python benchmarks/track.py [--quick] [--json]
 """
@@ -133,7 +134,7 @@ def score(P, truth, tol=1.0):
     return float(np.where(V, good, ~have).mean()), swaps
 
 
-def bench_walker(nframes):
+def bench_walker(nframes, repeat=3):
     import pandas as pd
     import trackpy as tp
 
@@ -147,10 +148,16 @@ def bench_walker(nframes):
     render_video(tr, cam, vid, fps=30, occlusion="cutting")
     frames = list(read_frames(vid))
 
-    # ours: the whole of track (decode, detect, link, label), one core
-    t0 = time.perf_counter()
-    res = track_frames(read_frames(vid), 30.0, progress=False)
-    t_ours = time.perf_counter() - t0
+    # ours: the whole of track (decode, detect, link, label), one core; median of
+    # ``repeat`` runs (the first one included: nothing is compiled or cached across runs
+    # but the imports)
+    runs, cpu = [], []
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = track_frames(read_frames(vid), 30.0, progress=False)
+        runs.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    t_ours = float(np.median(runs))
     t0 = time.perf_counter()
     for _ in read_frames(vid):
         pass
@@ -179,10 +186,11 @@ def bench_walker(nframes):
 
     # trackpy locate + link on the same frames (decode excluded)
     mm = 0.3 * 2 * np.pi * SIG**2 * 200
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     feats = tp.batch(frames, diameter=9, minmass=mm, separation=5, engine="numba")
     tp.link(feats, search_range=45, memory=5)
     t_tp = time.perf_counter() - t0
+    c_tp = time.process_time() - c0
     n = len(frames)
     return dict(
         frames=n,
@@ -192,6 +200,8 @@ def bench_walker(nframes):
             label_accuracy=acc,
             identity_swaps=swaps,
             fps_track=n / t_ours,
+            fps_track_runs=[n / r for r in runs],
+            fps_track_cpu=n / float(np.median(cpu)),
             fps_decode_only=n / t_decode,
         ),
         trackpy_link=dict(
@@ -201,7 +211,9 @@ def bench_walker(nframes):
             link_ms=1e3 * t_link,
         ),
         trackpy_locate_link_fps=n / t_tp,
+        trackpy_locate_link_fps_cpu=n / c_tp,
         speed_ratio_vs_trackpy=(n / t_ours) / (n / t_tp),
+        speed_ratio_vs_trackpy_cpu=float(c_tp / np.median(cpu)),
     )
 
 
@@ -209,10 +221,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="20 detection frames, 300-frame walker")
     ap.add_argument("--json", action="store_true", help="print only the JSON summary")
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs of our track (median)")
     a = ap.parse_args(argv)
     nd, nw = (20, 300) if a.quick else (40, 1000)
     det = bench_detectors(nd)
-    walk = bench_walker(nw)
+    walk = bench_walker(nw, max(1, a.repeat))
     summary = dict(detection=det, walker=walk)
     if a.json:
         print(json.dumps(summary, indent=2))
@@ -250,9 +263,15 @@ def main(argv=None):
         f"{t['link_ms']:.0f} ms"
     )
     print(
-        f"throughput: gaitfit track (decode+detect+link+label) {o['fps_track']:.0f} frames/s "
+        f"throughput, one core: gaitfit track (decode+detect+link+label) {o['fps_track']:.0f} "
+        f"frames/s (median of {len(o['fps_track_runs'])}; target >= 300) "
         f"(decode alone {o['fps_decode_only']:.0f}); trackpy locate+link "
         f"{w['trackpy_locate_link_fps']:.0f} frames/s; ratio {w['speed_ratio_vs_trackpy']:.1f}x"
+    )
+    print(
+        f"  by CPU time of this process (less sensitive to a shared machine): gaitfit "
+        f"{o['fps_track_cpu']:.0f} frames/s, trackpy {w['trackpy_locate_link_fps_cpu']:.0f}"
+        f" frames/s, ratio {w['speed_ratio_vs_trackpy_cpu']:.1f}x"
     )
     print("\n" + json.dumps(summary))
 

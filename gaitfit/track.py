@@ -582,29 +582,30 @@ class TrackResult(NamedTuple):
 
 
 def _fit_view(D, M):
-    """Azimuth (deg) minimising the template cost on the sample frames ``D``, ``M``."""
+    """Azimuth (deg) minimising the template cost on the sample frames ``D``, ``M``:
+    a 15-deg grid on every other frame and 24 phases, then 2.5-deg steps, 36 phases."""
 
-    def score(az_list):
+    def score(az_list, D, M, every):
         out = []
         for az in az_list:
-            c, _ = _align(D, M, _template2d(az)[None, ::10], 0.3)  # 36 phases
+            c, _ = _align(D, M, _template2d(az)[None, ::every], 0.3)
             out.append(c.min(axis=1).sum())
         return np.array(out)
 
     coarse = np.arange(0.0, 360.0, 15.0)
-    best = coarse[np.argmin(score(coarse))]
+    best = coarse[np.argmin(score(coarse, D[::2], M[::2], 15))]
     fine = best + np.arange(-10.0, 10.1, 2.5)
-    return float(fine[np.argmin(score(fine))] % 360.0)
+    return float(fine[np.argmin(score(fine, D, M, 10))] % 360.0)
 
 
 def _fit_rhythm(D, M, tt, az):
     """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
     ``phi_t = phi0 + f t`` (cycles, f in cycles per frame)."""
-    T = _template2d(az)[None, ::5]  # 72 phases
+    T = _template2d(az)[None, ::10]  # 36 phases
     cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
-    c = np.concatenate(cs) if cs else np.zeros((0, 72))
+    c = np.concatenate(cs) if cs else np.zeros((0, 36))
     k = np.argmin(c, axis=1)
-    ph = k / 72.0
+    ph = k / 36.0
     wt = np.maximum(np.partition(c, 3, axis=1)[:, 3] - c[np.arange(len(c)), k], 1e-3)
     tt = np.asarray(tt, float)
     n_frames = tt.max() + 1
@@ -666,8 +667,13 @@ def _label(dets, ids):
     if not good.any():
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
     az = _fit_view(D[good] / scale, M[good])
-    # rhythm: up to ~240 frames
-    tt = np.arange(0, n_frames, max(1, n_frames // 240))
+    # rhythm: all frames of a short video, else 5 runs of 30 consecutive frames spread
+    # over it (dense runs: no aliasing in the period search)
+    if n_frames <= 150:
+        tt = np.arange(n_frames)
+    else:
+        starts = np.linspace(0, n_frames - 30, 5).astype(int)
+        tt = np.unique((starts[:, None] + np.arange(30)).ravel())
     D, M = _pad(dets, tt, lambda t: lengths[ids[t]] >= 3)
     good = M.sum(axis=1) >= 4
     if good.sum() < 3:
