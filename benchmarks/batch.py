@@ -90,6 +90,11 @@ def _warm(files: list[str]) -> None:
         _analyze_one(f)
 
 
+def _cpu() -> float:
+    """On a worker: CPU seconds used by its process so far (all threads)."""
+    return time.process_time()
+
+
 def _run(files: list[str], n_workers: int, out: Path) -> dict:
     """Start a LocalCluster, warm its workers, time run_batch over ``files``."""
     from gaitfit.batch import _client, _quiet_dask, run_batch
@@ -101,9 +106,12 @@ def _run(files: list[str], n_workers: int, out: Path) -> dict:
         client.run(_warm, files[: len(PATTERNS)])  # every worker: load code, trace shapes
         t2 = time.perf_counter()
         address = client.scheduler.address
+        cpu0 = client.run(_cpu)
+        t2 = time.perf_counter()
         with contextlib.redirect_stdout(_io.StringIO()):
             rc = run_batch(files, out=out, scheduler=address)
         t3 = time.perf_counter()
+        cpu = sum(client.run(_cpu).values()) - sum(cpu0.values())
     lines = [json.loads(s) for s in out.read_text().splitlines()]
     failed = sum(1 for r in lines if r.get("error"))
     if rc != 0 or len(lines) != len(files) or failed:
@@ -115,6 +123,9 @@ def _run(files: list[str], n_workers: int, out: Path) -> dict:
         "warmup_s": t2 - t1,
         "batch_s": t3 - t2,
         "fits_per_s": len(files) / (t3 - t2),
+        "worker_cpu_s_per_fit": cpu / len(files),
+        # share of its cores the workers got: < 1 when other processes compete
+        "core_share": cpu / ((t3 - t2) * n_workers),
     }
 
 
@@ -162,11 +173,16 @@ def main(argv=None) -> int:
         f"compile (cold, one process): {comp['compile_s']:.1f} s; import {comp['import_s']:.1f}"
         f" s; warm fit {comp['warm_fit_s']:.2f} s"
     )
-    print(f"{'workers':>7} {'startup s':>9} {'warmup s':>8} {'batch s':>8} {'fits/s':>7} {'x':>5}")
+    print(f"load average (1 min) {summary['load_avg_1min']:.2f} on {summary['cores']} cores")
+    print(
+        f"{'workers':>7} {'startup s':>9} {'warmup s':>8} {'batch s':>8} {'fits/s':>7} "
+        f"{'x':>5} {'cpu s/fit':>9} {'core share':>10}"
+    )
     for r in runs:
         print(
             f"{r['workers']:7d} {r['startup_s']:9.1f} {r['warmup_s']:8.1f} {r['batch_s']:8.1f} "
-            f"{r['fits_per_s']:7.2f} {r['speedup']:5.2f}"
+            f"{r['fits_per_s']:7.2f} {r['speedup']:5.2f} {r['worker_cpu_s_per_fit']:9.2f} "
+            f"{r['core_share']:10.2f}"
         )
     if args.json:
         text = json.dumps(summary, indent=2)
