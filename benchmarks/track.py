@@ -187,7 +187,9 @@ def bench_walker(nframes, repeat=3):
     # trackpy locate + link on the same frames (decode excluded)
     mm = 0.3 * 2 * np.pi * SIG**2 * 200
     t0, c0 = time.perf_counter(), time.process_time()
-    feats = tp.batch(frames, diameter=9, minmass=mm, separation=5, engine="numba")
+    feats = tp.batch(
+        frames, diameter=9, minmass=mm, separation=5, engine="numba", processes=1
+    )  # in this process: one core, and its CPU time counted
     tp.link(feats, search_range=45, memory=5)
     t_tp = time.perf_counter() - t0
     c_tp = time.process_time() - c0
