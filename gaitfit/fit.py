@@ -57,7 +57,7 @@ __all__ = ["fit", "FitResult", "FitOptions"]
 _TWO_PI = 2.0 * np.pi
 _J = JOINT_INDEX
 _MAX_FRAMES = 2048
-_BUCKETS = (64, 128, 256, 512, 1024, 2048)
+_BUCKETS = (64, 128, 256, 384, 512, 768, 1024, 1536, 2048)
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,7 @@ class FitOptions:
         robust: refit with a pseudo-Huber loss (scale 3 x the robust residual SD).
         max_steps: Levenberg-Marquardt iteration cap per stage.
         knot_cycles: B-spline knot spacing of the path and heading, in gait cycles.
+        max_knot_intervals: cap on the number of spline intervals (long recordings).
         prior_weight: strength of the weak priors on limb/segment parameters.
         n_harmonics: limb Fourier harmonics fitted (<= 3).
     """
@@ -76,6 +77,7 @@ class FitOptions:
     max_steps: int = 200
     solver: str = "lm"
     knot_cycles: float = 2.0
+    max_knot_intervals: int = 5
     prior_weight: float = 0.05
     n_harmonics: int = 3
     rtol: float = 1e-8
@@ -317,16 +319,94 @@ def _predict(theta, data):
     return G(Z, data["R_align"])
 
 
+def _phase_terms(theta, t):
+    """Gait phase and the phase-dependent bases used by :func:`_frame_z`."""
+    phi = theta["phase"] + t / jnp.exp(theta["log_T"])
+    k_max = (theta["limb"].shape[-1] - 1) // 2
+    ks = jnp.arange(1, k_max + 1)
+    ang = _TWO_PI * phi[:, None] * ks[None, :]
+    n = t.shape[0]
+    basis = jnp.concatenate(
+        [jnp.ones((n, 1)), jnp.stack([jnp.cos(ang), jnp.sin(ang)], -1).reshape(n, -1)], -1
+    )
+    dbasis = jnp.concatenate(
+        [
+            jnp.zeros((n, 1)),
+            jnp.stack([-_TWO_PI * ks * jnp.sin(ang), _TWO_PI * ks * jnp.cos(ang)], -1).reshape(
+                n, -1
+            ),
+        ],
+        -1,
+    )
+    w = _TWO_PI * phi
+    b4 = jnp.stack([jnp.cos(w), jnp.sin(w), jnp.cos(2 * w), jnp.sin(2 * w)], -1)
+    db4 = _TWO_PI * jnp.stack(
+        [-jnp.sin(w), jnp.cos(w), -2 * jnp.sin(2 * w), 2 * jnp.cos(2 * w)], -1
+    )
+    return phi, basis, dbasis, b4, db4
+
+
 def _predict_and_jac(theta, data):
     """Predicted joints (T, 13, D) and their Jacobian (T, 13, D, P) w.r.t. the flat
-    parameter vector (in ``ravel_pytree`` order)."""
+    parameter vector (``ravel_pytree`` order: sorted keys, each leaf raveled).
+
+    The per-frame Jacobian ``dg/dz`` is analytic (:mod:`gaitfit._kinematics`) and the
+    map from parameters to ``z`` is written down block by block (it is linear in most
+    parameters), so no tangent is pushed through the model.
+    """
     dim = data["obs"].shape[-1]
     world = _world3 if dim == 3 else _world2
-    flat, unravel = ravel_pytree(theta)
+    t = data["t"]
     Z = _frame_z(theta, data, dim)
-    dZ = jax.jacfwd(lambda x: _frame_z(unravel(x), data, dim))(flat)  # (T, nz, P)
-    y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)
-    return y, jnp.einsum("tjdk,tkp->tjdp", Jz, dZ)
+    y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)  # (T,13,D), (T,13,D,nz)
+    d2r = jnp.pi / 180.0
+    phi, basis, dbasis, b4, db4 = _phase_terms(theta, t)
+    sn, cs = jnp.sin(_TWO_PI * phi), jnp.cos(_TWO_PI * phi)
+    dsn, dcs = _TWO_PI * cs, -_TWO_PI * sn
+    rs, rh = theta["rot_s"], theta["rot_h"]
+    # d z / d phi (T, nz): torso angles, limb angles, oscillation
+    nz = Z.shape[1]
+    dzdphi = jnp.zeros((t.shape[0], nz))
+    dzdphi = dzdphi.at[:, 0:3].set(
+        d2r * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, rs[2] * 2 * sn * dsn], -1)
+    )
+    dzdphi = dzdphi.at[:, 3:5].set(d2r * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1))
+    c = theta["limb"].reshape(16, -1)
+    dzdphi = dzdphi.at[:, 6:22].set(d2r * (dbasis @ c.T))
+    dzdphi = dzdphi.at[:, 30:33].set(db4 @ theta["osc"].T)
+    J_phi = jnp.einsum("tjdk,tk->tjd", Jz, dzdphi)
+    T_per = jnp.exp(theta["log_T"])
+    B = data["B"]
+    blocks = {}
+    blocks["head"] = Jz[..., 28:30]
+    blocks["limb"] = d2r * jnp.einsum("tjdm,tk->tjdmk", Jz[..., 6:22], basis).reshape(
+        Jz.shape[:3] + (-1,)
+    )
+    blocks["log_L"] = (Jz[..., 33] * jnp.exp(theta["log_L"]))[..., None]
+    blocks["log_T"] = (J_phi * (-t / T_per)[:, None, None])[..., None]
+    blocks["log_h"] = (Jz[..., 23] * jnp.exp(theta["log_h"]))[..., None]
+    blocks["log_s"] = (Jz[..., 22] * jnp.exp(theta["log_s"]))[..., None]
+    blocks["log_seg"] = Jz[..., 24:28] * jnp.exp(theta["log_seg"])
+    blocks["osc"] = jnp.einsum("tjda,tk->tjdak", Jz[..., 30:33], b4).reshape(Jz.shape[:3] + (-1,))
+    blocks["phase"] = J_phi[..., None]
+    blocks["rot_h"] = (
+        d2r * Jz[..., 3:6] * jnp.stack([sn, cs, jnp.ones_like(sn)], -1)[:, None, None, :]
+    )
+    blocks["rot_s"] = d2r * Jz[..., 0:3] * jnp.stack([-sn, -cs, sn**2], -1)[:, None, None, :]
+    if dim == 3:
+        blocks["heading"] = Jz[..., 34][..., None] * B[:, None, None, :]
+        blocks["tilt"] = Jz[..., 35:37]
+        blocks["path"] = jnp.einsum("tk,tjdc->tjdkc", B, Jz[..., 37:40]).reshape(
+            Jz.shape[:3] + (-1,)
+        )
+    else:
+        blocks["az"] = Jz[..., 34:35]
+        blocks["el"] = Jz[..., 35:36]
+        blocks["path"] = jnp.einsum("tk,tjdc->tjdkc", B, Jz[..., 36:38]).reshape(
+            Jz.shape[:3] + (-1,)
+        )
+    J = jnp.concatenate([blocks[k] for k in sorted(theta)], -1)
+    return y, J
 
 
 def _prior_residuals(theta, prior):
@@ -335,7 +415,7 @@ def _prior_residuals(theta, prior):
     r_seg = (theta["log_seg"] - prior["log_seg"]) / 0.3
     r_head = (theta["head"] - prior["head"]) / 0.3
     r_osc = theta["osc"].reshape(-1) / 0.3
-    r_tilt = theta["tilt"] / 0.5
+    r_tilt = theta["tilt"] / 0.5 if "tilt" in theta else jnp.zeros(0)
     return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt])
 
 
@@ -371,44 +451,59 @@ def _pseudo_huber_and_slope(r, delta):
     return rr, slope
 
 
-def _resid_and_jac(theta, data, prior, delta):
-    """Stacked residuals and their Jacobian w.r.t. the flat parameter vector."""
+def _normal_equations(theta, data, prior, delta):
+    """Residuals and the Gauss-Newton normal equations at ``theta``.
+
+    Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals, the total cost
+    (data + priors), the gradient ``J^T r``, the Gauss-Newton matrix ``J^T J`` and its
+    data-only part (for the covariance).  The full Jacobian is formed once and never
+    copied: only ``P x P`` matrices leave this function.
+    """
     y, Jy = _predict_and_jac(theta, data)
     wt = (data["w"] / data["unit"])[..., None]
     r = ((y - data["obs"]) * wt).reshape(-1)
-    J = (Jy * wt[..., None]).reshape(r.shape[0], -1)
     rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
     robust = delta > 0
+    scale = (wt[..., None] * jnp.ones_like(y)[..., None]).reshape(-1, 1)
+    scale = jnp.where(robust, scale * slope[:, None], scale)
     r = jnp.where(robust, rr, r)
-    J = jnp.where(robust, J * slope[:, None], J)
+    J = Jy.reshape(r.shape[0], -1) * scale
+    H_data = J.T @ J
+    g = J.T @ r
     flat, unravel = ravel_pytree(theta)
     pr = _prior_residuals(theta, prior)
     Jp = jax.jacfwd(lambda x: _prior_residuals(unravel(x), prior))(flat)
-    return jnp.concatenate([r, pr]), jnp.concatenate([J, Jp], 0)
+    H = H_data + Jp.T @ Jp
+    g = g + Jp.T @ pr
+    cost = jnp.sum(r**2) + jnp.sum(pr**2)
+    return r, cost, g, H, H_data
 
 
 @eqx.filter_jit
 def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
-    """Levenberg-Marquardt (Nielsen's damping update) with the analytic Jacobian and
-    Cholesky solves of the damped normal equations.
+    """Levenberg-Marquardt (Nielsen's damping update) on the analytic normal equations,
+    with Cholesky solves of ``(J^T J + lambda diag(J^T J)) step = -J^T r``.
 
-    The returned residuals are the (robustified, if ``delta > 0``) data residuals; see
-    :func:`_unrobust`.  Every trial point is evaluated with its Jacobian (one traced evaluation in the loop
-    body keeps the compile short; a rejected step wastes one Jacobian).  Returns
-    ``(theta, steps, converged, data_residuals, J)``; ``J``'s first rows are the data
-    residuals' Jacobian (used for the covariance).
+    Every trial point is evaluated with its normal equations (one traced evaluation in
+    the loop body keeps the compile short; a rejected step wastes one Jacobian).  The
+    first iteration evaluates ``theta0`` itself (a zero step).  Returns
+    ``(theta, steps, converged, data_residuals, H_data)``; the residuals are robust ones
+    when ``delta > 0`` (see :func:`_unrobust`).
     """
     x0, unravel = ravel_pytree(theta0)
+    p = x0.size
+    n_d = data["obs"].size
 
-    def rj(x):
-        return _resid_and_jac(unravel(x), data, prior, delta)
+    def ne(x):
+        return _normal_equations(unravel(x), data, prior, delta)
 
-    # the first iteration evaluates x0 itself (zero step), so rj is traced only once
-    n_r = data["obs"].size + _prior_residuals(theta0, prior).size
+    zeros_pp = jnp.zeros((p, p))
     state = (
         x0,
-        jnp.zeros(n_r),
-        jnp.zeros((n_r, x0.size)),
+        jnp.zeros(n_d),
+        jnp.zeros(p),
+        zeros_pp,
+        zeros_pp,
         jnp.asarray(jnp.inf),
         jnp.asarray(1e-3),
         jnp.asarray(2.0),
@@ -417,19 +512,16 @@ def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
     )
 
     def cond(s):
-        return (s[6] < max_steps) & (~s[7])
+        return (s[8] < max_steps) & (~s[9])
 
     def body(s):
-        x, r, J, cost, lam, nu, it, _ = s
-        g = J.T @ r
-        H = J.T @ J
+        x, r, g, H, Hd, cost, lam, nu, it, _ = s
         d = jnp.maximum(jnp.diag(H), 1e-12 * jnp.max(jnp.diag(H)) + 1e-300)
         L = jnp.linalg.cholesky(H + lam * jnp.diag(d))
         step = -jax.scipy.linalg.cho_solve((L, True), g)
         step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
         x_new = x + step
-        r_new, J_new = rj(x_new)
-        cost_new = jnp.sum(r_new**2)
+        r_new, cost_new, g_new, H_new, Hd_new = ne(x_new)
         pred = -(2.0 * step @ g + step @ (H @ step))
         rho = (cost - cost_new) / jnp.maximum(pred, 1e-300)
         ok = jnp.isfinite(cost_new) & (cost_new < cost)
@@ -441,19 +533,25 @@ def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
         small_gain = ok & ((cost - cost_new) <= atol * jnp.maximum(cost, 1e-300))
         done = (it > 0) & (small_step | small_gain | (lam_new > 1e16))
         lam_new = jnp.where(it == 0, lam, lam_new)
+
+        def pick(a, b):
+            return jnp.where(ok, a, b)
+
         return (
-            jnp.where(ok, x_new, x),
-            jnp.where(ok, r_new, r),
-            jnp.where(ok, J_new, J),
-            jnp.where(ok, cost_new, cost),
+            pick(x_new, x),
+            pick(r_new, r),
+            pick(g_new, g),
+            pick(H_new, H),
+            pick(Hd_new, Hd),
+            pick(cost_new, cost),
             lam_new,
             nu_new,
             it + 1,
             done,
         )
 
-    x, r, J, cost, lam, nu, it, done = jax.lax.while_loop(cond, body, state)
-    return unravel(x), it - 1, done, r[: data["obs"].size], J
+    x, r, g, H, Hd, cost, lam, nu, it, done = jax.lax.while_loop(cond, body, state)
+    return unravel(x), it - 1, done, r, Hd
 
 
 @eqx.filter_jit
@@ -470,9 +568,8 @@ def _solve_optx(theta0, data, prior, delta, max_steps, rtol, atol):
         throw=False,
     )
     th = sol.value
-    r = _data_residuals(th, data)
-    _, J = _resid_and_jac(th, data, prior, jnp.asarray(0.0))
-    return th, sol.stats["num_steps"], sol.result == optx.RESULTS.successful, r, J
+    r, _, _, _, Hd = _normal_equations(th, data, prior, jnp.asarray(0.0))
+    return th, sol.stats["num_steps"], sol.result == optx.RESULTS.successful, r, Hd
 
 
 _SOLVERS = {"lm": _lm, "optimistix": _solve_optx}
@@ -718,7 +815,7 @@ def _setup_3d(traj, joints, period_s, up, opts):
     ang = np.arctan2(-(lat_h @ f0), lat_h @ r0)  # rotating z toward -x is +heading
     ang = np.unwrap(np.where(np.isfinite(ang), ang, 0.0))
     dur = float(times[-1] - times[0])
-    n_int = max(1, int(math.ceil(dur / (opts.knot_cycles * period))))
+    n_int = max(1, min(opts.max_knot_intervals, int(math.ceil(dur / (opts.knot_cycles * period)))))
     B = _bspline_basis(times, n_int)
     okh = np.all(np.isfinite(lat_h), -1)
     # smooth heading over one cycle before fitting the spline (the yaw wobble averages out)
@@ -786,7 +883,7 @@ def _setup_2d(traj, joints, period_s, opts):
 
     period, phase = _init_period_phase(pos, valid, times, fps, period_s, fwd_of)
     dur = float(times[-1] - times[0])
-    n_int = max(1, int(math.ceil(dur / (opts.knot_cycles * period))))
+    n_int = max(1, min(opts.max_knot_intervals, int(math.ceil(dur / (opts.knot_cycles * period)))))
     B = _bspline_basis(times, n_int)
     seg0 = np.array([0.77, 0.77, 0.59, 0.56])
     theta = _base_theta(period, phase, L0, 0.8, 0.8, seg0, opts.n_harmonics)
@@ -797,6 +894,7 @@ def _setup_2d(traj, joints, period_s, opts):
     theta["path"] = pc
     theta["az"] = np.array(45.0)
     theta["el"] = np.array(0.0)
+    del theta["tilt"]
     data = {
         "obs": np.where(valid[..., None], pos, 0.0),
         "w": valid.astype(float),
@@ -894,15 +992,16 @@ def _index_entry(value, stderr, *, null=False):
     return {"value": float(value), "stderr": se}
 
 
-def _uncertainty(th, jd, J, r, T_real, dim):
-    J = J[: r.shape[0]]  # data rows only: the priors must not make anything look identified
+def _uncertainty(th, jd, Hd, r, T_real, dim):
+    """Covariance of the flat parameters from the data-only Gauss-Newton matrix."""
     flat, _ = ravel_pytree(th)
     flat = np.asarray(flat)
+    Hd = np.asarray(Hd)
     w = np.repeat(np.asarray(jd["w"]).reshape(-1), dim) > 0
-    Jv, rv = J[w], r[w]
-    active = np.any(Jv != 0, axis=0)
-    Ja = Jv[:, active]
-    n, pa = Ja.shape
+    rv = r[w]
+    active = np.diag(Hd) > 0
+    pa = int(active.sum())
+    n = int(w.sum())
     dof = max(n - pa, 1)
     s2 = float(rv @ rv) / dof
     # lag-1 autocorrelation of residual time series -> variance inflation
@@ -917,11 +1016,11 @@ def _uncertainty(th, jd, J, r, T_real, dim):
             den += float(b @ b)
     rho = float(np.clip(num / den, 0.0, 0.95)) if den > 0 else 0.0
     infl = (1 + rho) / (1 - rho)
-    JTJ = Ja.T @ Ja
+    JTJ = Hd[np.ix_(active, active)]
     evals, evecs = np.linalg.eigh(JTJ)
     floor = max(evals.max(), 1e-300) * 1e-14
     inv = (evecs / np.maximum(evals, floor)) @ evecs.T
-    cov = np.zeros((J.shape[1], J.shape[1]))
+    cov = np.zeros((Hd.shape[0], Hd.shape[0]))
     idx = np.where(active)[0]
     cov[np.ix_(idx, idx)] = inv * s2 * infl
     return cov, flat, rho, float(np.sqrt(s2)), active
