@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import os as _os
+
 import jax as _jax
+
+# OpenCV/FFmpeg write their own diagnostics to stderr for broken videos; gaitfit reports
+# errors itself (one "gaitfit: error:" line), so keep them quiet unless asked for.
+_os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+_os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
 
 # float64 throughout: the fits and the finite-difference gradient tests need it.
 _jax.config.update("jax_enable_x64", True)

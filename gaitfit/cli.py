@@ -15,7 +15,12 @@ import sys
 import warnings
 from pathlib import Path
 
-from . import __version__
+# OpenCV/FFmpeg print their own lines on stderr for broken videos; the error contract
+# allows only the one "gaitfit: error:" line, so silence them before cv2 is imported.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
+
+from . import __version__  # noqa: E402
 from .errors import GaitfitError
 
 __all__ = ["main", "build_parser"]
@@ -313,6 +318,8 @@ def _cmd_analyze(args) -> int:
 
     joints = tuple(j.strip() for j in args.joints.split(",")) if args.joints else None
     results = analyze_inputs(args.inputs, period_s=args.period, joints=joints, asf=args.asf)
+    if len(results) == 1 and results[0].get("error"):
+        raise GaitfitError(results[0]["error"])  # nothing is written for a failed input
     _write_json_outputs(results, args.json, args.jsonl)
     if args.json != "-" and args.jsonl != "-":
         print(format_table(results))

@@ -730,10 +730,20 @@ def _prepare_common(traj, joints, period_s, n_frames_cap=_MAX_FRAMES):
     fps = float(traj.fps)
     notes = []
     if pos.shape[0] > n_frames_cap:
-        stride = int(math.ceil(pos.shape[0] / n_frames_cap))
+        # thin high frame rates (keeping >= 20 frames per second), then keep a central
+        # contiguous window: striding alone would alias the gait of a long recording
+        stride = max(1, min(int(math.ceil(pos.shape[0] / n_frames_cap)), int(fps // 20)))
         pos, valid, times = pos[::stride], valid[::stride], times[::stride]
         fps = fps / stride
-        notes.append(f"long recording: fitted every {stride}th frame ({pos.shape[0]} frames)")
+        note = f"long recording: fitted every {stride}th frame" if stride > 1 else ""
+        if pos.shape[0] > n_frames_cap:
+            i0 = (pos.shape[0] - n_frames_cap) // 2
+            pos, valid = pos[i0 : i0 + n_frames_cap], valid[i0 : i0 + n_frames_cap]
+            times = times[i0 : i0 + n_frames_cap]
+            note = (note + "; " if note else "long recording: ") + (
+                f"fitted the central {n_frames_cap} frames ({times[-1] - times[0]:.1f} s)"
+            )
+        notes.append(note)
     if valid.any(1).sum() < 8:
         raise GaitfitError(
             f"only {int(valid.any(1).sum())} frames have any joint; need at least one gait "
@@ -1099,7 +1109,7 @@ def fit(
     jd = _to_jnp(data)
 
     best = None
-    quick = FitOptions(**{**opts.__dict__, "max_steps": 30})
+    quick = FitOptions(**{**opts.__dict__, "max_steps": 20})
     for k, th0 in enumerate(starts):
         o = quick if len(starts) > 1 else opts
         th, steps, ok, r, J = _run(_to_jnp(th0), jd, prior, o, robust=len(starts) == 1 and o.robust)
@@ -1236,9 +1246,12 @@ def _starts_2d(theta, info):
         azs = [120.0, 160.0, 200.0, 240.0]
     else:
         azs = [-90.0, -45.0, 0.0, 45.0, 90.0, 135.0, 180.0, 225.0]
+    # with travel across the image the ankle lead fixes the phase; without it (front or
+    # back views, treadmill) the half-cycle (left/right) ambiguity is searched as well
+    dphs = (0.0,) if mx != 0 else (0.0, 0.5)
     out = []
     for az in azs:
-        for dph in (0.0, 0.5):
+        for dph in dphs:
             th = dict(theta)
             th["az"] = np.array(az)
             th["phase"] = (theta["phase"] + dph) % 1.0

@@ -25,6 +25,8 @@ detections, a few numbers per dot, are kept):
 
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -933,6 +935,33 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
     )
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence file descriptor 2 while OpenCV parses a container: its AVI/FFmpeg readers
+    print diagnostics of their own that the error contract does not allow."""
+    try:
+        fd = os.dup(2)
+    except OSError:  # pragma: no cover - no stderr at all
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(fd, 2)
+    finally:
+        os.close(fd)
+
+
+def _open_capture(path):
+    import cv2
+
+    with _quiet_stderr():
+        return cv2.VideoCapture(str(path))
+
+
 def read_frames(path) -> Iterator[np.ndarray]:
     """Decode a video file frame by frame as 2D uint8 arrays (grey)."""
     import cv2
@@ -940,7 +969,7 @@ def read_frames(path) -> Iterator[np.ndarray]:
     p = Path(path)
     if not p.is_file():
         raise GaitfitError(f"video {str(path)!r} not found; check the path")
-    cap = cv2.VideoCapture(str(p))
+    cap = _open_capture(p)
     if not cap.isOpened():
         raise GaitfitError(f"{p.name} is not a video OpenCV can open; convert it to MP4 or AVI")
     # a grey stream (FFV1/raw Y800, as gaitfit render writes) is read as is, without the
@@ -970,7 +999,7 @@ def read_frames(path) -> Iterator[np.ndarray]:
 def _video_info(path) -> tuple[float, int]:
     import cv2
 
-    cap = cv2.VideoCapture(str(path))
+    cap = _open_capture(path)
     try:
         fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
         n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)

@@ -112,15 +112,8 @@ _KINDS = {
 _READERS = [".csv", ".npz", ".c3d", ".trc", ".bvh", ".amc", ".txt", ".avi"]
 
 
-_OPENCV_NOISE = pytest.mark.xfail(
-    strict=True,
-    reason="contract violation in gaitfit/track.py: OpenCV/FFmpeg print their own lines "
-    "on stderr (fd 2) before the gaitfit: error: line",
-)
 _READER_CASES = [
-    pytest.param(sfx, kind, marks=_OPENCV_NOISE)
-    if (sfx, kind) in ((".avi", "truncated"), (".avi", "wrong-format"))
-    else (sfx, kind)
+    (sfx, kind)
     for sfx in _READERS
     for kind in _KINDS
 ]
@@ -257,12 +250,6 @@ def test_very_long_recording_does_not_hang(tmp_path, capfd, long_npz):
         assert res["fit"]["frames"] <= 2048
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="contract violation in gaitfit/fit.py _prepare_common: a long recording is "
-    "subsampled with a stride (every 98th frame of 100k at 30 fps, 3.3 s apart), which "
-    "aliases the gait; the fit then says 'recording too short (3333.63 s)'",
-)
 @pytest.mark.timeout(300)
 def test_very_long_recording_is_fitted(capfd, long_npz):
     capfd.readouterr()
@@ -298,8 +285,8 @@ CASES = [
     ("render a video", "render {avi} --out {o}/v.avi"),
     ("track empty", "track {d}/empty.avi --out {o}/t.csv"),
     ("track non-video", "track {d}/notes.avi --out {o}/t.csv"),
-    pytest.param("track png as mp4", "track {d}/image.mp4 --out {o}/t.csv", marks=_OPENCV_NOISE),
-    pytest.param("track truncated", "track {d}/trunc.avi --out {o}/t.csv", marks=_OPENCV_NOISE),
+    ("track png as mp4", "track {d}/image.mp4 --out {o}/t.csv"),
+    ("track truncated", "track {d}/trunc.avi --out {o}/t.csv"),
     ("track missing", "track {d}/missing.avi --out {o}/t.csv"),
     ("track a csv", "track {w} --out {o}/t.csv"),
     ("track bad out suffix", "track {avi} --out {o}/t.json"),
@@ -364,11 +351,6 @@ def test_command_matrix(tmp_path, capfd, src, case_dir, name, template):
     check_error(capfd, _argv(template, src, case_dir, o), o)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="contract violation in gaitfit/cli.py _cmd_analyze: one failed input still "
-    "writes its error object to --json FILE / --jsonl FILE before exiting 2",
-)
 @pytest.mark.parametrize("flag", ["--json", "--jsonl"])
 def test_analyze_bad_input_leaves_no_output_file(tmp_path, capfd, case_dir, flag):
     o = tmp_path / "out"
