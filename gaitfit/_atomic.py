@@ -27,6 +27,9 @@ def atomic_path(target, suffix: str | None = None):
     os.close(fd)
     tmp = Path(tmp)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs get normal modes
         yield tmp
         os.replace(tmp, target)
     except BaseException:

@@ -177,7 +177,8 @@ def roundtrip(
         cam = Camera(azimuth_deg=float(azimuth), scale=110.0, image_size=(640, 480))
         with tempfile.TemporaryDirectory() as d:
             vid = Path(d) / "walker.mkv"
-            render_video(traj, cam, vid, noise=noise, seed=seed)
+            # depth occlusion (the thesis's z-buffer) lets the tracker tell left from right
+            render_video(traj, cam, vid, noise=noise, seed=seed, occlusion="depth")
             est = analyze_path(vid)
         est["input"] = f"roundtrip:{pattern_name}:az{azimuth:g}"
         view = f"azimuth {azimuth:g}"

@@ -317,6 +317,8 @@ def _cmd_analyze(args) -> int:
     from .analyze import analyze_inputs, format_table
 
     joints = tuple(j.strip() for j in args.joints.split(",")) if args.joints else None
+    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise GaitfitError(f"--plot {args.plot}: use a .png, .svg or .pdf file name")
     results = analyze_inputs(args.inputs, period_s=args.period, joints=joints, asf=args.asf)
     if len(results) == 1 and results[0].get("error"):
         raise GaitfitError(results[0]["error"])  # nothing is written for a failed input

@@ -768,7 +768,9 @@ def _motion_check(pos, valid, L0):
 def _setup_3d(traj, joints, period_s, up, opts):
     pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
     p = np.where(valid[..., None], pos, np.nan)
-    u = up_vector(p, up)
+    # the vertical from every joint in the file, even when fitting a subset (ankles only)
+    full = np.asarray(traj.positions, float)
+    u = up_vector(full if full.shape[0] == p.shape[0] else p, up)
     # torso length and lateral direction
     ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
     tl = np.linalg.norm(ms - mh, axis=-1)
@@ -1108,18 +1110,22 @@ def fit(
     prior = _prior(starts[0], opts.prior_weight, n_data)
     jd = _to_jnp(data)
 
-    best = None
     quick = FitOptions(**{**opts.__dict__, "max_steps": 20})
+    runs = []
     for k, th0 in enumerate(starts):
         o = quick if len(starts) > 1 else opts
         th, steps, ok, r, J = _run(_to_jnp(th0), jd, prior, o, robust=len(starts) == 1 and o.robust)
-        c = float(r @ r)
-        if best is None or c < best[0]:
-            best = (c, th, steps, ok, k, r, J)
-    _, th, steps, ok, k_best, r, J = best
+        runs.append((float(r @ r), k, th, steps, ok, r, J))
+    runs.sort(key=lambda x: x[0])
     if len(starts) > 1:
-        th, steps2, ok, r, J = _run(th, jd, prior, opts, opts.robust)
-        steps += steps2
+        # refine the two best starts fully (the depth-mirror of a 2D view is a strong
+        # local minimum that a short run can rank first) and keep the better one
+        refined = []
+        for _c0, k, th, steps, ok, r, J in runs[:2]:
+            th, steps2, ok, r, J = _run(th, jd, prior, opts, opts.robust)
+            refined.append((float(r @ r), k, th, steps + steps2, ok, r, J))
+        runs = sorted(refined, key=lambda x: x[0])
+    _, k_best, th, steps, ok, r, J = runs[0]
 
     cov, flat, rho, sigma, active = _uncertainty(th, jd, J, r, T_real, dim)
     _, unravel = ravel_pytree(th)
@@ -1140,21 +1146,35 @@ def fit(
     err = np.linalg.norm(pred - obs, axis=-1)[wv]
     rms = float(np.sqrt(np.mean(err**2))) if err.size else float("nan")
     L = float(np.exp(th["log_L"]))
-    if rho > 0.5:
+    if rho > 0.5 and sigma > 1e-4:
         warn.append(
             f"residuals are strongly correlated in time (lag-1 r = {rho:.2f}): the model does "
             "not follow this walker closely; standard errors were inflated accordingly"
         )
     # identifiability: an index whose stderr is as large as the index itself is not
     # supported by the data
-    cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05
+    # Cm and s/h both hang on log(s/h); judge them there, where the delta method does not
+    # saturate (a run-away width gives Cm -> 1 with a deceptively small stderr)
+    g_logit = np.zeros(cov.shape[0])
+    g_logit[jac[0] != 0] = 0.0
+    i_s = int(np.nonzero(jac[2])[0][0]) if np.any(jac[2]) else None
+    i_h = int(np.nonzero(jac[2])[0][-1]) if np.any(jac[2]) else None
+    if i_s is not None:
+        g_logit[i_s], g_logit[i_h] = 1.0, -1.0
+    se_logit = float(np.sqrt(max(g_logit @ cov @ g_logit, 0.0)))
+    extra_se = {"log_shoulder_hip_ratio": se_logit}
+    cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05 or se_logit > 0.25
     rs_y, rh_y = float(vals["rot_s"][1]), float(vals["rot_h"][1])
     tr_null = (
         not np.isfinite(se["torsion_ratio"])
         or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
         or rh_y < 1e-6
     )
-    shr_null = not np.isfinite(se["shoulder_hip_ratio"]) or se["shoulder_hip_ratio"] > 0.25
+    shr_null = (
+        not np.isfinite(se["shoulder_hip_ratio"])
+        or se["shoulder_hip_ratio"] > 0.25
+        or se_logit > 0.25
+    )
     if cm_null:
         warn.append(
             f"center of moment not identifiable from these data (stderr {se['cm']:.3g}); "
@@ -1183,8 +1203,14 @@ def fit(
 
     yaw_s_null = se_rs[1] > max(2.0, abs(rs_y))
     yaw_h_null = se_rh[1] > max(2.0, abs(rh_y))
-    wp = _walker(
-        {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
+    # the fitted walker keeps the signed amplitudes (a negative yaw is a reversed phase
+    # relation); tree_at skips WalkerParams' user-facing ">= 0" check
+    keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
+    safe = {**keep, "rot_s": jnp.abs(keep["rot_s"]), "rot_h": jnp.abs(keep["rot_h"])}
+    wp = eqx.tree_at(
+        lambda w: (w.shoulder_rotation_deg, w.hip_rotation_deg),
+        _walker(safe),
+        (jnp.asarray(keep["rot_s"]), jnp.asarray(keep["rot_h"])),
     )
     try:
         # Cutting's index of the fitted walker, seen from the side over one cycle
@@ -1205,14 +1231,14 @@ def fit(
         "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, yaw_s_null),
         "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, yaw_h_null),
     }
-    extra = {"autocorr": rho, "sigma_torso": sigma, "scale": L, "start": k_best}
+    extra = {"autocorr": rho, "sigma_torso": sigma, "scale": L, "start": k_best, **extra_se}
     if dim == 2:
         extra["azimuth_deg"] = float(th["az"])
         extra["elevation_deg"] = float(th["el"])
     for w_ in warn:
         warnings.warn(w_, GaitfitWarning, stacklevel=2)
     return FitResult(
-        params=wp.replace(torso_length=1.0),
+        params=eqx.tree_at(lambda w: w.torso_length, wp, jnp.asarray(1.0)),
         indices=indices,
         covariance=cov,
         rms_residual=rms,

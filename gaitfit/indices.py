@@ -10,6 +10,7 @@ vector, or ``None`` = the coordinate axis nearest to ankles->head).  Angles foll
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -176,12 +177,28 @@ def up_vector(data, up=None) -> np.ndarray:
             return v
         v = np.asarray(up, float)
         return v / np.linalg.norm(v)
-    d = p[:, _HEAD] - 0.5 * (p[:, _RA] + p[:, _LA])
-    d = np.nanmean(d, axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        d = np.nanmean(p[:, _HEAD] - 0.5 * (p[:, _RA] + p[:, _LA]), axis=0)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        # fallbacks for partial joint sets: head above the hips, knees above the ankles,
+        # wrists below the shoulders
+        for upper, lower in (
+            ((_HEAD,), (_RH, _LH)),
+            ((JOINT_INDEX["r_knee"], JOINT_INDEX["l_knee"]), (_RA, _LA)),
+            ((_RS, _LS), (JOINT_INDEX["r_wrist"], JOINT_INDEX["l_wrist"])),
+            ((_RH, _LH), (JOINT_INDEX["r_knee"], JOINT_INDEX["l_knee"])),
+        ):
+            if np.all(np.isfinite(d)):
+                break
+            a = np.nanmean(p[:, list(upper)], axis=1)
+            b = np.nanmean(p[:, list(lower)], axis=1)
+            d = np.nanmean(a - b, axis=0)
     if not np.all(np.isfinite(d)):
-        d = np.nanmean(p[:, _HEAD] - 0.5 * (p[:, _RH] + p[:, _LH]), axis=0)
-    if not np.all(np.isfinite(d)):
-        raise GaitfitError("cannot find the up direction: head, ankles and hips all missing")
+        raise GaitfitError(
+            "cannot find the up direction from these joints; pass the vertical axis (up=)"
+        )
     k = int(np.argmax(np.abs(d)))
     v = np.zeros(dim)
     v[k] = np.sign(d[k])

@@ -1,0 +1,283 @@
+"""The inverse fit (issue 4) against known truth, autodiff and its own error claims."""
+
+from __future__ import annotations
+
+import warnings
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from jax.flatten_util import ravel_pytree
+
+import gaitfit.fit as F
+from gaitfit import GaitfitError, Trajectory
+from gaitfit._kinematics import local_joints_and_jacobian
+from gaitfit.camera import Camera, project
+from gaitfit.model import joints_from_angles, synthesize
+from gaitfit.params import WalkerParams
+from gaitfit.patterns import PATTERNS, pattern
+
+warnings.simplefilter("ignore")
+
+
+def _rot(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+def _observe3d(params, *, fps, cycles, noise_mm, seed):
+    """Synthesize in mm, random rigid pose, isotropic noise with 3D RMS ``noise_mm``."""
+    rng = np.random.default_rng(seed)
+    tr = synthesize(params, fps=fps, cycles=cycles, units="mm")
+    pos = tr.positions @ _rot(rng).T + rng.uniform(-2000, 2000, 3)
+    pos = pos + rng.normal(scale=noise_mm / np.sqrt(3), size=pos.shape)
+    return tr.with_positions(pos)
+
+
+def test_kinematic_jacobian_matches_autodiff():
+    rng = np.random.default_rng(1)
+    z = jnp.asarray(
+        np.concatenate(
+            [rng.normal(scale=0.3, size=22), [0.9, 0.7], [0.77, 0.8, 0.59, 0.5], [0.6, 0.06]]
+        )
+    )
+
+    def f(z):
+        return joints_from_angles(
+            z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2), z[24:28], z[28:30]
+        )
+
+    X, J = local_joints_and_jacobian(z)
+    np.testing.assert_allclose(X, f(z), atol=1e-14)
+    np.testing.assert_allclose(J, jax.jacfwd(f)(z), atol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [3, 2])
+def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
+    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=2)
+    if dim == 3:
+        theta, data, *_ = F._setup_3d(tr, None, None, 1, F.FitOptions())
+        theta["tilt"] = np.array([0.05, -0.03])
+    else:
+        uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
+        t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
+        theta, data, *_ = F._setup_2d(t2, None, None, F.FitOptions())
+        data["R_align"] = np.eye(3)
+        theta["el"] = np.array(7.0)
+    theta["osc"] = np.random.default_rng(0).normal(size=(3, 4)) * 0.05
+    jd, th = F._to_jnp(data), F._to_jnp(theta)
+    y, J = jax.jit(F._predict_and_jac)(th, jd)
+    flat, unravel = ravel_pytree(th)
+    J_ad = jax.jacfwd(lambda x: F._predict(unravel(x), jd))(flat)
+    scale = float(jnp.abs(J_ad).max())
+    np.testing.assert_allclose(J, J_ad, atol=1e-11 * scale)
+    # central differences on a few columns (an outside check on both)
+    for i in (0, flat.size // 3, flat.size // 2, flat.size - 1):
+        e = jnp.zeros_like(flat).at[i].set(1e-6)
+        fd = (F._predict(unravel(flat + e), jd) - F._predict(unravel(flat - e), jd)) / 2e-6
+        np.testing.assert_allclose(J[..., i], fd, atol=1e-6 * scale)
+
+
+@pytest.mark.parametrize("name", PATTERNS)
+def test_3d_nine_patterns_acceptance(name):
+    # issue 4: noise 1 % of torso (3D RMS), random orientation, millimetres;
+    # 20 s of walking at 60 Hz (the hip yaw of a 4:1 walker moves the hips by +-5 mm,
+    # so the torsion ratio's precision is set by the number of frames)
+    p = pattern(name, torso_length=500.0)
+    res = F.fit(_observe3d(p, fps=60, cycles=17, noise_mm=5.0, seed=PATTERNS.index(name)))
+    I = res.indices
+    assert res.converged
+    assert I["torsion_ratio"]["value"] == pytest.approx(float(p.torsion_ratio), rel=0.03)
+    assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
+    assert I["shoulder_rotation_deg"]["y"]["value"] == pytest.approx(
+        float(p.shoulder_rotation_deg[1]), abs=0.3
+    )
+    assert I["hip_rotation_deg"]["y"]["value"] == pytest.approx(
+        float(p.hip_rotation_deg[1]), abs=0.3
+    )
+    assert I["shoulder_hip_ratio"]["value"] == pytest.approx(float(p.shoulder_hip_ratio), rel=0.01)
+    # the residual is the noise: 5 mm 3D RMS
+    assert res.rms_residual == pytest.approx(5.0, rel=0.1)
+    assert res.units == "mm"
+
+
+def _limb_variants():
+    base = np.asarray(WalkerParams().limb_deg)
+    arms = base.copy()
+    arms[0:4] *= 1.5  # arm swing x 1.5
+    knees = base.copy()
+    for row in (5, 7):  # knee flexion peaking at 60 deg (Table 3 peaks at 35)
+        z = knees[row, 1]
+        knees[row, 1] = z * 60.0 / 35.0
+    asym = base.copy()
+    asym[0:2] *= 1.6  # right arm swings much more than the left
+    asym[2:4] *= 0.6
+    return {"arm swing x1.5": arms, "knee flexion 60": knees, "asymmetric arms": asym}
+
+
+@pytest.fixture(scope="module")
+def table3_fits():
+    """Fits of the Table 3 walkers with the same noise as the limb variants (paired)."""
+    out = {}
+    for name in ("1.10-4.00", "0.98-0.25"):
+        p = pattern(name, torso_length=500.0)
+        out[name] = F.fit(_observe3d(p, fps=60, cycles=29, noise_mm=5.0, seed=11)).indices
+    return out
+
+
+@pytest.mark.parametrize("variant", list(_limb_variants()))
+def test_limb_motion_does_not_bias_torso_indices(variant, table3_fits):
+    limb = _limb_variants()[variant]
+    for name in ("1.10-4.00", "0.98-0.25"):
+        p = pattern(name, torso_length=500.0, limb_deg=limb)
+        res = F.fit(_observe3d(p, fps=60, cycles=29, noise_mm=5.0, seed=11))
+        I, I0 = res.indices, table3_fits[name]
+        assert I["torsion_ratio"]["value"] == pytest.approx(float(p.torsion_ratio), rel=0.03)
+        assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
+        assert I["hip_rotation_deg"]["y"]["value"] == pytest.approx(
+            float(p.hip_rotation_deg[1]), abs=0.3
+        )
+        # paired with the Table 3 walker under the same noise: any bias the limb model
+        # adds is well below the statistical error
+        for k in ("torsion_ratio", "cm"):
+            assert abs(I[k]["value"] - I0[k]["value"]) < 0.5 * I[k]["stderr"] + 1e-4, k
+
+
+def test_uncertainty_is_calibrated():
+    # 95 % intervals over repeated noisy fits of a short recording cover 90-99 %
+    p = pattern("1.10-4.00", torso_length=500.0)
+    truth = {
+        "cm": float(p.cm),
+        "torsion_ratio": float(p.torsion_ratio),
+        "shoulder_hip_ratio": float(p.shoulder_hip_ratio),
+    }
+    hits, total = 0, 0
+    z_tr = []
+    for seed in range(30):
+        I = F.fit(_observe3d(p, fps=30, cycles=4, noise_mm=8.0, seed=100 + seed)).indices
+        for k, v in truth.items():
+            e = I[k]
+            z = (e["value"] - v) / e["stderr"]
+            hits += abs(z) < 1.96
+            total += 1
+            if k == "torsion_ratio":
+                z_tr.append(z)
+        for part, key in (("shoulder_rotation_deg", "shoulder"), ("hip_rotation_deg", "hip")):
+            tv = np.asarray(getattr(p, f"{key}_rotation_deg"))[1]
+            e = I[part]["y"]
+            hits += abs((e["value"] - tv) / e["stderr"]) < 1.96
+            total += 1
+    coverage = hits / total
+    assert 0.90 <= coverage <= 0.99, coverage
+    assert 0.6 < np.std(z_tr) < 1.5
+
+
+def _project(tr, az, noise_px, seed, el=0.0):
+    cam = Camera(azimuth_deg=az, elevation_deg=el, scale=110.0, image_size=(640, 480))
+    uv = np.asarray(project(cam, jnp.asarray(tr.positions)))
+    uv = uv + np.random.default_rng(seed).normal(scale=noise_px, size=uv.shape)
+    return Trajectory(positions=uv, times=tr.times, fps=tr.fps, units="px", coords="image")
+
+
+def test_2d_oblique_view_recovers_indices_and_camera():
+    p = pattern("0.98-4.00")
+    res = F.fit(_project(synthesize(p, fps=30, cycles=4), 45.0, 0.3, 0))
+    I = res.indices
+    assert res.extra["azimuth_deg"] == pytest.approx(45.0, abs=2.0)
+    assert I["torsion_ratio"]["value"] == pytest.approx(4.0, rel=0.05)
+    assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
+    assert res.units == "px"
+
+
+def test_side_view_confound_is_reported_not_hidden():
+    # a pure side view confounds shoulder width with shoulder yaw: the fit must not give
+    # a confident wrong number (value null with a warning, or an error bar covering it)
+    p = pattern("1.10-4.00")
+    res = F.fit(_project(synthesize(p, fps=30, cycles=4), 0.0, 0.3, 1))
+    oblique = F.fit(_project(synthesize(p, fps=30, cycles=4), 45.0, 0.3, 1))
+    for k in ("cm", "shoulder_hip_ratio", "torsion_ratio"):
+        e = res.indices[k]
+        truth = float(getattr(p, k))
+        if e["value"] is None:
+            assert any(k.replace("_", " ")[:8] in w for w in res.warnings)
+        else:
+            assert abs(e["value"] - truth) < 3 * e["stderr"], (k, e, truth)
+            assert e["stderr"] > 3 * oblique.indices[k]["stderr"], (k, e)
+
+
+def test_ankles_only_uncertainty_grows_honestly():
+    p = pattern("1.10-4.00", torso_length=500.0)
+    obs = _observe3d(p, fps=60, cycles=6, noise_mm=5.0, seed=5)
+    full = F.fit(obs)
+    ankles = F.fit(obs, joints=("r_ankle", "l_ankle", "r_knee", "l_knee"))
+    assert ankles.indices["period_s"]["value"] == pytest.approx(float(p.period_s), rel=0.01)
+    for k in ("cm", "torsion_ratio"):
+        a, f = ankles.indices[k], full.indices[k]
+        if a["value"] is not None:
+            assert a["stderr"] > 3 * f["stderr"], k
+            assert abs(a["value"] - float(getattr(p, k))) < 3 * a["stderr"]
+        else:
+            assert any("not identifiable" in w for w in ankles.warnings)
+
+
+def test_treadmill_and_narrow_hips():
+    # no forward translation; hip joint centres much narrower than the shoulders
+    p = pattern("1.10-4.00", torso_length=500.0).replace(
+        shoulder_width=0.75, hip_width=0.38, step=1.2
+    )
+    tr = synthesize(p, fps=60, cycles=8, units="mm")
+    pos = np.array(tr.positions)
+    phase = float(p.phase) + np.asarray(tr.times) / float(p.period_s)
+    pos[..., 0] -= (2 * 1.2 * phase * 500.0)[:, None]  # treadmill: remove progression
+    rng = np.random.default_rng(2)
+    pos = pos @ _rot(rng).T + rng.normal(scale=2.0, size=pos.shape)
+    res = F.fit(tr.with_positions(pos))
+    I = res.indices
+    assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
+    assert I["torsion_ratio"]["value"] == pytest.approx(float(p.torsion_ratio), rel=0.05)
+
+
+def _walker_traj(**kw):
+    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=3)
+    return tr
+
+
+@pytest.mark.parametrize(
+    "case,match",
+    [
+        ("still", "standing still"),
+        ("short", "shorter than one gait cycle|too short|no periodic"),
+        ("missing", "every value is missing"),
+        ("single", "only 1 joint"),
+        ("inf", "infinite"),
+    ],
+)
+def test_degenerate_input(case, match):
+    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=3)
+    pos = np.array(tr.positions)
+    if case == "still":
+        pos[:] = pos[0]
+        pos += np.arange(len(pos))[:, None, None] * np.array([0.01, 0, 0])
+    elif case == "short":
+        pos, tr = pos[:20], tr.slice(0, 20)
+    elif case == "missing":
+        pos[:] = np.nan
+    elif case == "single":
+        keep = pos[:, 11].copy()
+        pos[:] = np.nan
+        pos[:, 11] = keep
+    elif case == "inf":
+        pos[3, 4, 1] = np.inf
+    with pytest.raises(GaitfitError, match=match):
+        F.fit(tr.with_positions(pos) if case != "inf" else Trajectory.from_array(pos))
+
+
+def test_optimistix_solver_agrees():
+    # our structured LM against optimistix's Levenberg-Marquardt on the same problem
+    p = pattern("0.98-0.25", torso_length=500.0)
+    obs = _observe3d(p, fps=30, cycles=3, noise_mm=5.0, seed=3)
+    a = F.fit(obs)
+    b = F.fit(obs, options=F.FitOptions(solver="optimistix", max_steps=300))
+    for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
+        assert a.indices[k]["value"] == pytest.approx(b.indices[k]["value"], rel=2e-3)
