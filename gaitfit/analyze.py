@@ -55,11 +55,14 @@ def analyze_trajectory(
     period_s: float | None = None,
     joints=None,
     options: FitOptions | None = None,
+    azimuth_hint: float | None = None,
 ) -> dict:
     """Fit one trajectory and return its result JSON (with ``warnings``)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GaitfitWarning)
-        res = fit(traj, joints=joints, period_s=period_s, options=options)
+        res = fit(
+            traj, joints=joints, period_s=period_s, options=options, azimuth_hint=azimuth_hint
+        )
     out = res.to_json(input_name)
     if res.dim == 2:
         out["fit"]["azimuth_deg"] = res.extra.get("azimuth_deg")
@@ -68,10 +71,25 @@ def analyze_trajectory(
 
 
 def analyze_path(path, *, period_s=None, joints=None, asf=None, options=None) -> dict:
-    """Load and fit one input file; raises GaitfitError on bad input."""
-    traj = load_input(path, asf=asf)
+    """Load and fit one input file; raises GaitfitError on bad input.
+
+    Videos are tracked first; the tracker's viewing azimuth seeds the 2D fit."""
+    path = Path(path)
+    hint = None
+    if path.suffix.lower() in VIDEO_SUFFIXES and path.exists():
+        from .track import track_video_result
+
+        tres = track_video_result(path)
+        traj, hint = tres.trajectory, float(tres.azimuth_deg)
+    else:
+        traj = load_input(path, asf=asf)
     return analyze_trajectory(
-        traj, input_name=str(path), period_s=period_s, joints=joints, options=options
+        traj,
+        input_name=str(path),
+        period_s=period_s,
+        joints=joints,
+        options=options,
+        azimuth_hint=hint,
     )
 
 

@@ -862,7 +862,7 @@ def _setup_3d(traj, joints, period_s, up, opts):
     return theta, data, notes, {"up": u, "L0": L0, "times": times}
 
 
-def _setup_2d(traj, joints, period_s, opts):
+def _setup_2d(traj, joints, period_s, opts, azimuth_hint=None):
     pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
     if traj.coords != "image":
         # a 2D world trajectory (y up): convert to image orientation (y down)
@@ -890,8 +890,15 @@ def _setup_2d(traj, joints, period_s, opts):
     vel = np.nanmean(np.diff(c, axis=0), axis=0) * fps
     moving_x = np.sign(vel[0]) if abs(vel[0]) > 0.05 * L0 else 0.0
 
+    if moving_x != 0:
+        fwd_sign = moving_x
+    elif azimuth_hint is not None and abs(math.cos(math.radians(azimuth_hint))) > 0.3:
+        fwd_sign = math.copysign(1.0, math.cos(math.radians(azimuth_hint)))
+    else:
+        fwd_sign = 0.0
+
     def fwd_of(v):
-        return v[..., 0] * (moving_x if moving_x != 0 else 1.0)
+        return v[..., 0] * (fwd_sign if fwd_sign != 0 else 1.0)
 
     period, phase = _init_period_phase(pos, valid, times, fps, period_s, fwd_of)
     dur = float(times[-1] - times[0])
@@ -915,7 +922,7 @@ def _setup_2d(traj, joints, period_s, opts):
         "unit": L0,
     }
     theta["phase"] = (phase + times[0] / period) % 1.0
-    return theta, data, notes, {"moving_x": moving_x, "L0": L0, "times": times}
+    return theta, data, notes, {"moving_x": moving_x, "fwd_sign": fwd_sign, "L0": L0}
 
 
 def _pad_data(data, theta):
@@ -1080,6 +1087,7 @@ def fit(
     joints: tuple[str, ...] | None = None,
     period_s: float | None = None,
     up=None,
+    azimuth_hint: float | None = None,
     options: FitOptions | None = None,
 ) -> FitResult:
     """Fit the walker to a 2D or 3D trajectory (NaN = missing).
@@ -1089,6 +1097,8 @@ def fit(
         joints: fit only these joints (e.g. ``("r_ankle", "l_ankle")``).
         period_s: gait period if known (else by autocorrelation).
         up: vertical axis of 3D data (index or vector; default: detected).
+        azimuth_hint: 2D data: a viewing azimuth estimate (e.g. the tracker's), which
+            replaces the azimuth grid of the multi-start by the hint and its mirror.
         options: :class:`FitOptions`.
 
     Returns:
@@ -1101,9 +1111,9 @@ def fit(
         theta, data, notes, info = _setup_3d(traj, joints, period_s, up, opts)
         starts = [theta]
     else:
-        theta, data, notes, info = _setup_2d(traj, joints, period_s, opts)
+        theta, data, notes, info = _setup_2d(traj, joints, period_s, opts, azimuth_hint)
         data["R_align"] = np.eye(3)
-        starts = _starts_2d(theta, info)
+        starts = _starts_2d(theta, info, azimuth_hint)
     data, _, T_real, _ = _pad_data(data, theta)
     starts = [_pad_theta(s, data) for s in starts]
     n_data = int(np.sum(data["w"])) * dim
@@ -1264,17 +1274,23 @@ def _pad_theta(theta, data):
     return th
 
 
-def _starts_2d(theta, info):
+def _starts_2d(theta, info, azimuth_hint=None):
     mx = info["moving_x"]
-    if mx > 0:
+    if azimuth_hint is not None:
+        # the hint and its depth mirror (orthographic views cannot tell them apart
+        # without labels that are right about left and right)
+        a = float(azimuth_hint)
+        azs = [a, -a] if abs(math.sin(math.radians(a))) > 0.05 else [a]
+    elif mx > 0:
         azs = [-60.0, -20.0, 20.0, 60.0]
     elif mx < 0:
         azs = [120.0, 160.0, 200.0, 240.0]
     else:
         azs = [-90.0, -45.0, 0.0, 45.0, 90.0, 135.0, 180.0, 225.0]
-    # with travel across the image the ankle lead fixes the phase; without it (front or
-    # back views, treadmill) the half-cycle (left/right) ambiguity is searched as well
-    dphs = (0.0,) if mx != 0 else (0.0, 0.5)
+    # when the direction of travel is known (motion across the image, or a hint) the
+    # ankle lead fixes the phase; otherwise the half-cycle (left/right) ambiguity is
+    # searched as well
+    dphs = (0.0,) if info.get("fwd_sign", mx) != 0 else (0.0, 0.5)
     out = []
     for az in azs:
         for dph in dphs:
