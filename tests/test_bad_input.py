@@ -112,11 +112,7 @@ _KINDS = {
 _READERS = [".csv", ".npz", ".c3d", ".trc", ".bvh", ".amc", ".txt", ".avi"]
 
 
-_READER_CASES = [
-    (sfx, kind)
-    for sfx in _READERS
-    for kind in _KINDS
-]
+_READER_CASES = [(sfx, kind) for sfx in _READERS for kind in _KINDS]
 
 
 @pytest.mark.parametrize("sfx,kind", _READER_CASES)
