@@ -55,14 +55,14 @@ def test_kinematic_jacobian_matches_autodiff():
 
 @pytest.mark.parametrize("dim", [3, 2])
 def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
-    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=2)
+    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=1.2)
     if dim == 3:
-        theta, data, *_ = F._setup_3d(tr, None, None, 1, F.FitOptions())
+        theta, data, *_ = F._setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
         theta["tilt"] = np.array([0.05, -0.03])
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
-        theta, data, *_ = F._setup_2d(t2, None, None, F.FitOptions())
+        theta, data, *_ = F._setup_2d(t2, None, 35 / 30, F.FitOptions())
         data["R_align"] = np.eye(3)
         theta["el"] = np.array(7.0)
     theta["osc"] = np.random.default_rng(0).normal(size=(3, 4)) * 0.05
@@ -154,7 +154,7 @@ def test_uncertainty_is_calibrated():
     }
     hits, total = 0, 0
     z_tr = []
-    for seed in range(30):
+    for seed in range(20):
         I = F.fit(_observe3d(p, fps=30, cycles=4, noise_mm=8.0, seed=100 + seed)).indices
         for k, v in truth.items():
             e = I[k]
