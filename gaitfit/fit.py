@@ -765,6 +765,90 @@ def _motion_check(pos, valid, L0):
         )
 
 
+def _movavg(x, w):
+    """Centred moving average over ``w`` frames, NaN-aware (NaN where mostly missing)."""
+    ok = np.isfinite(x)
+    k = np.ones(max(1, int(w)))
+    num = np.convolve(np.where(ok, x, 0.0), k, "same")
+    den = np.convolve(ok.astype(float), k, "same")
+    return np.where(den > 0.3 * k.size, num / np.maximum(den, 1e-300), np.nan)
+
+
+def _steady_window(traj, period_s, up, max_turn_deg=45.0):
+    """Longest run of steady walking in a 3D recording, as ``(start, stop, period)``
+    (frames, and the period estimate of the whole recording), or ``None`` to fit every
+    frame.
+
+    Real recordings hold standing, gait initiation, sharp turns (KinectGait walkers
+    reverse on their semicircle) and non-gait moves (CMU 131_01): the periodic model fits
+    none of them.  A frame walks when the ankles' horizontal speed relative to the pelvis,
+    averaged over one cycle, exceeds half its 90th percentile (and 0.3 leg lengths/s); it
+    is steady when the lateral (right-left) line turns less than ``max_turn_deg`` per
+    cycle.  Steady data (every synthetic walker) keep all frames.
+    """
+    p = np.asarray(traj.positions, float)
+    T, fps = p.shape[0], float(traj.fps)
+    need = ("r_hip", "l_hip", "r_ankle", "l_ankle")
+    if T < 16 or any(not np.all(np.isfinite(p[:, _J[n]]), -1).any() for n in need):
+        return None
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            u = up_vector(p, up)
+            P0 = float(period_s) if period_s is not None else estimate_period(p, fps)
+        except GaitfitError:
+            if period_s is None:
+                P0 = 1.1  # typical adult gait cycle: only sets the smoothing length
+            else:
+                return None
+        w = max(3, int(round(P0 * fps)))
+        if T < 2 * w:  # too short to hold both walking and anything else
+            return None
+        pel = 0.5 * (p[:, _J["r_hip"]] + p[:, _J["l_hip"]])
+        leg = np.nanmedian(np.linalg.norm(p[:, _J["r_hip"]] - p[:, _J["r_ankle"]], axis=-1))
+        if not np.isfinite(leg) or leg <= 0:
+            return None
+        speed = []
+        for a in ("r_ankle", "l_ankle"):
+            rel = p[:, _J[a]] - pel
+            rel = rel - (rel @ u)[:, None] * u
+            v = np.linalg.norm(np.diff(rel, axis=0), axis=-1) * fps / leg
+            speed.append(np.concatenate([v[:1], v]))
+        act = _movavg(np.nanmean(np.stack(speed), 0), w)
+        if not np.any(np.isfinite(act)):
+            return None
+        walking = np.isfinite(act) & (act > max(0.5 * np.nanpercentile(act, 90), 0.3))
+        lat = []
+        for a, b in (("r_shoulder", "l_shoulder"), ("r_hip", "l_hip")):
+            v = p[:, _J[a]] - p[:, _J[b]]
+            v = v - (v @ u)[:, None] * u
+            lat.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
+        lat = np.nanmean(np.stack(lat), 0)
+        lat = np.stack([_movavg(lat[:, k], w) for k in range(3)], -1)
+        h = max(1, w // 2)
+        if T > h:
+            a, b = lat[h:], lat[:-h]
+            cos = np.sum(a * b, -1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+            rate = np.full(T, np.nan)
+            rate[h // 2 : h // 2 + T - h] = np.degrees(np.arccos(np.clip(cos, -1, 1))) * w / h
+            walking &= ~(rate > max_turn_deg)
+    best, i = (0, 0), 0
+    while i < T:
+        if walking[i]:
+            j = i
+            while j < T and walking[j]:
+                j += 1
+            if j - i > best[1] - best[0]:
+                best = (i, j)
+            i = j
+        else:
+            i += 1
+    n = best[1] - best[0]
+    if n < 1.5 * P0 * fps or T - n < max(0.05 * T, 0.25 * P0 * fps):
+        return None
+    return best[0], best[1], P0
+
+
 def _setup_3d(traj, joints, period_s, up, opts):
     pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
     p = np.where(valid[..., None], pos, np.nan)
@@ -1004,6 +1088,31 @@ def _unrobust(rr: np.ndarray, delta: float) -> np.ndarray:
     return np.sign(rr) * delta * np.sqrt(np.maximum(q**2 - 1.0, 0.0))
 
 
+def _unreliable_hips(obs, valid, L0):
+    """A warning when the hip points cannot carry hip indices, else ``None``.
+
+    Hip joint centres are rigid points about 0.35-0.4 torso lengths apart (CMU 02_01:
+    194 mm for a 511 mm torso).  Points much closer (< 0.3 torso) whose separation also
+    changes by more than 10 % (SD) from frame to frame are not joint centres (the Kinect
+    v1 skeleton's hips are 7-13 cm apart and jitter by 2-3 cm): hip rotations, Cm, the
+    shoulder/hip ratio and the torsion ratio would rest on noise and are withheld.
+    """
+    ok = valid[:, _J["r_hip"]] & valid[:, _J["l_hip"]]
+    if ok.sum() < 8 or not L0 > 0:
+        return None
+    d = np.linalg.norm(obs[ok, _J["r_hip"]] - obs[ok, _J["l_hip"]], axis=-1)
+    med = float(np.median(d))
+    cv = float(np.std(d)) / med if med > 0 else np.inf
+    if med / L0 < 0.3 and cv > 0.1:
+        return (
+            f"hip points only {med / L0:.2f} torso lengths apart with {100 * cv:.0f} % "
+            "frame-to-frame variation in their distance: not hip joint centres (e.g. a "
+            "Kinect skeleton); hip rotations, Cm, shoulder/hip ratio and torsion ratio "
+            "withheld (null)"
+        )
+    return None
+
+
 def _index_entry(value, stderr, *, null=False):
     if null or value is None or not np.isfinite(value):
         return {"value": None, "stderr": None}
@@ -1107,8 +1216,27 @@ def fit(
     opts = options or FitOptions()
     traj = traj.canonical()
     dim = traj.dim
+    window = None
     if dim == 3:
-        theta, data, notes, info = _setup_3d(traj, joints, period_s, up, opts)
+        window = _steady_window(traj, period_s, up)
+        n_all = traj.n_frames
+        period_init = period_s
+        if window is not None:
+            window, P_all = window[:2], window[2]
+            traj = traj.slice(*window)
+            if period_s is None:
+                # the window's own estimate, else the whole recording's (the fit refines it)
+                try:
+                    period_init = estimate_period(np.asarray(traj.positions), float(traj.fps))
+                except GaitfitError:
+                    period_init = P_all
+        theta, data, notes, info = _setup_3d(traj, joints, period_init, up, opts)
+        if window is not None:
+            notes.insert(
+                0,
+                f"fitted frames {window[0]}-{window[1] - 1} of {n_all}, the longest stretch "
+                "of steady walking (standing, turning or other moves left out)",
+            )
         starts = [theta]
     else:
         theta, data, notes, info = _setup_2d(traj, joints, period_s, opts, azimuth_hint)
@@ -1185,6 +1313,10 @@ def fit(
         or se["shoulder_hip_ratio"] > 0.25
         or se_logit > 0.25
     )
+    hip_msg = _unreliable_hips(obs, wv, float(data["unit"])) if dim == 3 else None
+    if hip_msg:
+        warn.append(hip_msg)
+        cm_null = tr_null = shr_null = True
     if cm_null:
         warn.append(
             f"center of moment not identifiable from these data (stderr {se['cm']:.3g}); "
@@ -1239,14 +1371,25 @@ def fit(
         "period_s": _index_entry(vals["period_s"], se["period_s"]),
         "cutting_torsion_deg": _index_entry(cutting, None, null=cm_null and tr_null),
         "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, yaw_s_null),
-        "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, yaw_h_null),
+        "hip_rotation_deg": (
+            {ax: _index_entry(None, None) for ax in "xyz"}
+            if hip_msg
+            else rot_entry(vals["rot_h"], se_rh, yaw_h_null)
+        ),
     }
     extra = {"autocorr": rho, "sigma_torso": sigma, "scale": L, "start": k_best, **extra_se}
+    if window is not None:
+        extra["window"] = window
     if dim == 2:
         extra["azimuth_deg"] = float(th["az"])
         extra["elevation_deg"] = float(th["el"])
     for w_ in warn:
         warnings.warn(w_, GaitfitWarning, stacklevel=2)
+    if window is not None and pred.shape[0] == window[1] - window[0]:
+        # predicted on the recording's frames (NaN outside the fitted window)
+        full = np.full((n_all,) + pred.shape[1:], np.nan)
+        full[window[0] : window[1]] = pred
+        pred = full
     return FitResult(
         params=eqx.tree_at(lambda w: w.torso_length, wp, jnp.asarray(1.0)),
         indices=indices,

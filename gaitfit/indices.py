@@ -205,6 +205,33 @@ def up_vector(data, up=None) -> np.ndarray:
     return v
 
 
+def _forward_separation(p, sep):
+    """Ankle separation along each frame's own forward direction (3D with shoulders or
+    hips), so that a walker who turns keeps one periodic signal; ``None`` otherwise."""
+    if p.shape[2] != 3 or not np.nanstd(p[..., 2]) > 0:
+        return None
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            u = up_vector(p)
+        except GaitfitError:
+            return None
+        lat = []
+        for a, b in ((_RS, _LS), (_RH, _LH)):
+            v = p[:, a] - p[:, b]
+            v = v - (v @ u)[:, None] * u
+            lat.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
+        lat = np.nanmean(np.stack(lat), 0)
+        mean = np.nanmean(lat, axis=0)
+        if not np.all(np.isfinite(mean)):
+            return None
+        lat = np.where(np.all(np.isfinite(lat), -1, keepdims=True), lat, mean)
+        n = np.linalg.norm(lat, axis=-1, keepdims=True)
+        fwd = np.cross(u, lat / np.where(n > 1e-9, n, np.nan))
+        sig = np.sum(sep * fwd, -1)
+    return sig if np.isfinite(sig).sum() > 8 else None
+
+
 def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s: float = 3.0):
     """Gait period (s) by autocorrelation of the ankle separation (one cycle = right foot
     forward, left forward, right forward), refined by parabolic interpolation."""
@@ -219,7 +246,9 @@ def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s
     if not np.any(np.isfinite(var)):
         # fall back: wrists, knees
         raise GaitfitError("cannot estimate the gait period: the ankles are never both seen")
-    sig = sep[:, int(np.nanargmax(var))]
+    sig = _forward_separation(p, sep)
+    if sig is None:
+        sig = sep[:, int(np.nanargmax(var))]
     ok = np.isfinite(sig)
     x = np.where(ok, sig - np.nanmean(sig), 0.0)
     n = x.size
@@ -312,7 +341,9 @@ def rotation_series(data, *, up=None) -> dict:
     DD = np.where(ok[:, None], D, 0.0)
     ey = np.array([0.0, 1.0, 0.0])
     eps = 1e-7
-    for _ in range(20):
+    T0 = T.copy()
+    step = np.zeros((len(D), 3))
+    for _ in range(30):
         us = _rotation_matrix_np(np.nan_to_num(rls), ys, ps) @ ey
         uh = _rotation_matrix_np(np.nan_to_num(rlh), yh, ph) @ ey
         dus = (_rotation_matrix_np(np.nan_to_num(rls), ys, ps + eps) @ ey - us) / eps
@@ -320,11 +351,24 @@ def rotation_series(data, *, up=None) -> dict:
         g = cc[:, None] * us + (1 - cc[:, None]) * uh
         f = T[:, None] * g - DD
         J = np.stack([T[:, None] * cc[:, None] * dus, T[:, None] * (1 - cc[:, None]) * duh, g], -1)
+        # guarded Gauss-Newton: singular frames stop, steps capped at 0.2 rad / 20 % of T
+        sing = ~(np.abs(np.linalg.det(J)) > 1e-12 * np.maximum(T0, 1e-300) ** 2)
+        J[sing] = np.eye(3)
         step = np.linalg.solve(J, -f[..., None])[..., 0]
+        step[sing] = 0.0
+        step[:, :2] = np.clip(step[:, :2], -0.2, 0.2)
+        step[:, 2] = np.clip(step[:, 2], -0.2 * T0, 0.2 * T0)
         ps, ph, T = ps + step[:, 0], ph + step[:, 1], T + step[:, 2]
         if np.max(np.abs(step)) < 1e-13:
             break
-    nan = np.where(ok, 1.0, np.nan)
+    # frames whose inversion did not converge, or converged to an implausible torso
+    # (pitch beyond 60 deg, or a torso length off by half), are left out (NaN)
+    ps, ph = np.angle(np.exp(1j * ps)), np.angle(np.exp(1j * ph))
+    res = np.linalg.norm(f, axis=-1)
+    conv = ~sing & (np.max(np.abs(step), -1) < 1e-6) & (res < 0.02 * T0)
+    conv &= (np.abs(ps) < np.radians(60)) & (np.abs(ph) < np.radians(60))
+    conv &= (T > 0.5 * T0) & (T < 1.5 * T0)
+    nan = np.where(ok & conv, 1.0, np.nan)
     sh = np.degrees(np.stack([rls, ys, ps * nan], -1))
     hp = np.degrees(np.stack([rlh, yh, ph * nan], -1))
     sh[~np.isfinite(ns[:, 0])] = np.nan

@@ -1,0 +1,312 @@
+"""Fit every real recording in ../shared/data/external and write docs/real_data.md.
+
+Usage: ``python scripts/real_data_table.py [--out docs/real_data.md] [--json FILE]``.
+The data are read in place (never copied into the repository); see the external README
+for their sources and terms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import json
+import math
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+EXTERNAL = REPO / ".." / "shared" / "data" / "external"
+CMU = ("cmu-mocap/02_01.c3d", "cmu-mocap/35_01.amc", "cmu-mocap/131_01.bvh")
+KINECT_SEX = {
+    "002": "M",
+    "006": "M",
+    "017": "M",
+    "009": "F",
+    "011": "F",
+    "019": "F",
+}
+KINECT = tuple(f"kinectgait/Person{k}_walk1.txt" for k in KINECT_SEX)
+FILES = CMU + KINECT
+# indices compared between the Kinect men and women (value paths in the result JSON)
+SEX_INDICES = (
+    ("period_s", ("period_s",)),
+    ("shoulder roll x (deg)", ("shoulder_rotation_deg", "x")),
+    ("shoulder yaw y (deg)", ("shoulder_rotation_deg", "y")),
+    ("shoulder pitch z (deg)", ("shoulder_rotation_deg", "z")),
+    ("Cm", ("cm",)),
+    ("torsion ratio", ("torsion_ratio",)),
+)
+
+
+def analyse(rel: str, *, trim: str | None = None) -> dict:
+    """Result JSON of one external file (optionally with 10 % of its frames cut), plus
+    ``wall_s`` and ``file`` (frames, fps, units of the whole recording)."""
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    from gaitfit.analyze import analyze_trajectory, load_input
+
+    path = EXTERNAL / rel
+    traj = load_input(path)
+    info = {"frames": traj.n_frames, "fps": float(traj.fps), "units": traj.units}
+    n = traj.n_frames
+    if trim == "first":
+        traj = traj.slice(n // 10, None)
+    elif trim == "last":
+        traj = traj.slice(None, n - n // 10)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = analyze_trajectory(traj, input_name=rel)
+    res["wall_s"] = time.perf_counter() - t0
+    res["file"] = info
+    return res
+
+
+def value(res: dict, path) -> float | None:
+    """The value at ``path`` (e.g. ``("hip_rotation_deg", "y")``) or None."""
+    e = res
+    for k in path:
+        e = e[k]
+    return e["value"]
+
+
+def _fmt(e, d=2) -> str:
+    if e is None or e.get("value") is None:
+        return "null"
+    s = e.get("stderr")
+    return f"{e['value']:.{d}f}" + (f" ± {s:.{d}f}" if s is not None else "")
+
+
+def sex_separation(results: dict) -> list[dict]:
+    """Per index: men's and women's values, the difference of means over the pooled SD
+    (Hedges' g without correction), and whether some threshold splits 3 vs 3 exactly.
+
+    With 3 vs 3 subjects an exact split in a given direction happens by chance with
+    probability 1/20 (2/20 either way) for any index: no significance is claimed.
+    """
+    out = []
+    for name, path in SEX_INDICES:
+        vals = {k: value(results[f"kinectgait/Person{k}_walk1.txt"], path) for k in KINECT_SEX}
+        m = [v for k, v in vals.items() if KINECT_SEX[k] == "M" and v is not None]
+        f = [v for k, v in vals.items() if KINECT_SEX[k] == "F" and v is not None]
+        row = {"index": name, "values": vals, "n_m": len(m), "n_f": len(f)}
+        if len(m) >= 2 and len(f) >= 2:
+            sp = math.sqrt(
+                ((len(m) - 1) * np.var(m, ddof=1) + (len(f) - 1) * np.var(f, ddof=1))
+                / (len(m) + len(f) - 2)
+            )
+            row["mean_m"], row["mean_f"] = float(np.mean(m)), float(np.mean(f))
+            row["std_diff"] = (row["mean_m"] - row["mean_f"]) / sp if sp > 0 else None
+            row["exact_split"] = bool(min(m) > max(f) or max(m) < min(f))
+            # permutation p: share of the 20 labellings whose |mean diff| >= the observed
+            allv = m + f
+            obs = abs(np.mean(m) - np.mean(f))
+            hits = 0
+            combos = list(itertools.combinations(range(len(allv)), len(m)))
+            for c in combos:
+                a = [allv[i] for i in c]
+                b = [allv[i] for i in range(len(allv)) if i not in c]
+                hits += abs(np.mean(a) - np.mean(b)) >= obs - 1e-12
+            row["perm_p"] = hits / len(combos)
+        out.append(row)
+    return out
+
+
+def _kinect_meta() -> dict:
+    rows = {}
+    with open(EXTERNAL / "kinectgait" / "person-data-subset.csv", newline="") as fh:
+        for r in csv.DictReader(fh):
+            rows[r["Individual"][-3:]] = r
+    return rows
+
+
+def _table(results: dict) -> list[str]:
+    head = (
+        "| file | frames (fitted) | fps | units | rms residual | period (s) | Cm | "
+        "shoulder/hip ratio | shoulder yaw (°) | hip yaw (°) | torsion ratio | "
+        "Cutting torsion (°) | wall (s) |"
+    )
+    lines = [head, "|" + "---|" * 13]
+    for rel in FILES:
+        r = results[rel]
+        f = r["fit"]
+        lines.append(
+            f"| {Path(rel).name} | {r['file']['frames']} ({f['frames']}) | "
+            f"{r['file']['fps']:g} | {f['units']} | {f['rms_residual']:.3g} | "
+            f"{_fmt(r['period_s'], 3)} | {_fmt(r['cm'], 3)} | "
+            f"{_fmt(r['shoulder_hip_ratio'])} | {_fmt(r['shoulder_rotation_deg']['y'], 1)} | "
+            f"{_fmt(r['hip_rotation_deg']['y'], 1)} | {_fmt(r['torsion_ratio'])} | "
+            f"{_fmt(r['cutting_torsion_deg'], 1)} | {r['wall_s']:.0f} |"
+        )
+    return lines
+
+
+def _warnings(results: dict) -> list[str]:
+    lines = []
+    for rel in FILES:
+        lines.append(f"- **{Path(rel).name}**:")
+        for w in results[rel]["warnings"]:
+            lines.append(f"  - {w}")
+    return lines
+
+
+def _sex_table(results: dict) -> list[str]:
+    meta = _kinect_meta()
+    sep = sex_separation(results)
+    lines = [
+        "| subject | sex | height (m) | " + " | ".join(s["index"] for s in sep) + " | rms (m) |",
+        "|" + "---|" * (len(sep) + 4),
+    ]
+    for k, sex in KINECT_SEX.items():
+        r = results[f"kinectgait/Person{k}_walk1.txt"]
+        cells = []
+        for _name, path in SEX_INDICES:
+            e = r
+            for p in path:
+                e = e[p]
+            cells.append(_fmt(e, 3 if path == ("period_s",) else 1))
+        lines.append(
+            f"| {k} | {sex} | {meta.get(k, {}).get('Height', '?')} | "
+            + " | ".join(cells)
+            + f" | {r['fit']['rms_residual']:.3f} |"
+        )
+    lines += [
+        "",
+        "| index | n (M vs F) | mean M | mean F | (M−F)/pooled SD | exact 3-3 split | "
+        "permutation p (of 20) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for s in sep:
+        if "mean_m" not in s:
+            lines.append(f"| {s['index']} | {s['n_m']} vs {s['n_f']} | – | – | – | – | – |")
+            continue
+        sd = "–" if s["std_diff"] is None else f"{s['std_diff']:+.2f}"
+        lines.append(
+            f"| {s['index']} | {s['n_m']} vs {s['n_f']} | {s['mean_m']:.3g} | "
+            f"{s['mean_f']:.3g} | {sd} | {'yes' if s['exact_split'] else 'no'} | "
+            f"{s['perm_p']:.2f} |"
+        )
+    return lines
+
+
+INTRO = """# Real walking data: what the fit finds
+
+Generated by `scripts/real_data_table.py` (do not edit by hand) from the recordings in
+`../shared/data/external/` (read in place; see its README).  Each file goes through
+`gaitfit analyze` (`gaitfit.analyze.analyze_path`): values are ± one standard error (delta
+method, inflated for the residuals' lag-1 autocorrelation); `null` means the fit withheld
+the index (a warning below says why).  Residuals are in the file's units (mm for the C3D,
+m elsewhere).  "frames (fitted)": real recordings hold standing, turns and non-gait moves,
+so the fit keeps the longest stretch of steady walking (see the warnings).  Wall time is
+one fit on a shared 2-core machine after JAX compilation (the first fit of each frame
+bucket also compiles, ~20-60 s).
+"""
+
+LITERATURE = """## Against the thesis and the literature
+
+The thesis's synthetic walkers carry torsion ratios (shoulder yaw : hip yaw) of 4:1 for
+men and 1:4 for women.  In real walking the pelvis usually yaws *more* than the thorax:
+transverse-plane pelvis rotation is about ±4-10° and thorax rotation a few degrees, in
+anti-phase at comfortable speed.  The external README's quick marker measurement on CMU
+02_01 gives pelvis (waist markers) ±7.9° against shoulder line ±2.5°, r = −0.35, so a real
+torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
+
+{cmu_text}
+
+- **Shoulders vs hips in size**: the CMU walkers' shoulder/hip joint-centre ratio is about
+  1.8-2.0 (Cm ≈ 0.65-0.67, shoulders wider than hip joint centres), more than the thesis's
+  male pattern; this is a real-anatomy value (hip *joint centres*, Harrington regression
+  for the C3D), not Cutting's shoulder vs hip *surface* width.
+- **Torsion ratio**: no real walker here supports the thesis's 4:1 male pattern.  Where
+  the fit resolves it (see table) it is at or below 1, i.e. the hips yaw at least as much
+  as the shoulders, as the gait literature says.  This contradicts the thesis's male
+  4:1 pattern for the two CMU men-or-women (CMU does not label sex), and the Kinect
+  data cannot resolve hip yaw at all.
+- **Residuals**: the model (circles about Cm, Table 3 limbs, sinusoidal rotations) leaves
+  ~14 mm RMS on the CMU C3D (≤ 25 mm asked) with strongly time-correlated residuals: real
+  gait is not the thesis's idealised pattern, and the stderrs are inflated for it.
+"""
+
+KINECT_TEXT = """## The six KinectGait walkers by sex
+
+Six subjects (3 M, 3 F), one walk each.  Kinect v1 hip joints are only 7-13 cm apart and
+jitter by 2-3 cm from frame to frame, so the fit withholds every hip-based index (hip
+rotations, Cm, shoulder/hip ratio, torsion ratio) for them; only the period and the
+shoulder rotations remain.  The sensor turns to follow each walker on a semicircle, and
+each walker stands, walks, turns back and walks again: the fit keeps the longest steady
+stretch (6-9 s).
+
+{sex_table}
+
+How to read this: with 3 vs 3 subjects the smallest possible permutation p is 0.10
+(2 of 20 labellings), and an exact 3-3 split by some threshold happens by chance with
+probability 0.10 for *each* index, so nothing here is evidence of a sex difference; six
+subjects cannot show one.  The period differences follow the subjects' heights (the
+shortest walkers have the shortest cycles) at least as plausibly as their sex.  The
+shoulder-rotation amplitudes from Kinect are at the level of its noise (stderrs of
+several degrees).
+"""
+
+SOURCES = """## Data sources and terms
+
+- **CMU Graphics Lab Motion Capture Database** (02_01.c3d, 35.asf/35_01.amc,
+  131_01.bvh): "The data used in this project was obtained from mocap.cs.cmu.edu. The
+  database was created with funding from NSF EIA-0196217."  Free for research and in
+  products; not to be resold.  CMU does not label subjects' sex.  131_01 is a stylised
+  "start walk stop" (Michael Jackson styled motions), not natural gait.
+- **KinectGait** (Person002/006/009/011/017/019, first walk): Andersson, V.O. & Araujo,
+  R.M. (2015) "Person Identification Using Anthropometric and Gait Data from Kinect
+  Sensor", AAAI-29, pp. 425-431; data from https://github.com/Vortander/KinectGait
+  (no explicit licence on the data: used here only as test data, not redistributed).
+"""
+
+
+def _cmu_text(results: dict) -> str:
+    lines = []
+    for rel in CMU:
+        r = results[rel]
+        lines.append(
+            f"- **{Path(rel).name}**: shoulder yaw {_fmt(r['shoulder_rotation_deg']['y'], 1)}°, "
+            f"hip yaw {_fmt(r['hip_rotation_deg']['y'], 1)}°, torsion ratio "
+            f"{_fmt(r['torsion_ratio'])}, Cm {_fmt(r['cm'], 3)}."
+        )
+    return "\n".join(lines)
+
+
+def render(results: dict) -> str:
+    """docs/real_data.md from the results of every file."""
+    parts = [
+        INTRO,
+        "## Results per trial\n",
+        "\n".join(_table(results)),
+        "\nWarnings per trial:\n",
+        "\n".join(_warnings(results)),
+        "",
+        LITERATURE.format(cmu_text=_cmu_text(results)),
+        KINECT_TEXT.format(sex_table="\n".join(_sex_table(results))),
+        SOURCES,
+    ]
+    return "\n".join(parts)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(REPO / "docs" / "real_data.md"))
+    ap.add_argument("--json", default=None, help="also write the result JSON here")
+    a = ap.parse_args(argv)
+    results = {}
+    for rel in FILES:
+        results[rel] = analyse(rel)
+        print(f"{rel}: {results[rel]['wall_s']:.1f} s", flush=True)
+    Path(a.out).write_text(render(results))
+    if a.json:
+        Path(a.json).write_text(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
