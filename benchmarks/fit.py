@@ -1,0 +1,474 @@
+"""Fitter benchmark: our jitted Levenberg-Marquardt (``gaitfit.fit._lm``) against scipy
+``least_squares(method="lm")`` (finite-difference and ``jax.jacfwd`` Jacobians) and
+optimistix's Levenberg-Marquardt on the same residual, plus batch throughput.
+
+    python benchmarks/fit.py                 # full: 4 cycles at 60 fps, 1000-trial batch
+    python benchmarks/fit.py --quick --json  # 2 cycles at 30 fps, 200-trial batch
+
+1. Single fit: a 3D walker (pattern 1.10-4.00, torso 500 mm, 5 mm 3D RMS noise, random
+   rigid pose), prepared as :func:`gaitfit.fit.fit` does (``_setup_3d``, ``_prior``) but
+   *without* the frame/knot padding of ``_pad_data``, so that the finite-difference
+   Jacobian is not charged for the dead padded knots (``--padded`` also times ``_lm`` on
+   the padded problem, as ``fit`` runs it).  Every solver starts at the same ``x0`` and
+   minimises the same residual (``_residuals``, flattened with ``ravel_pytree``); the
+   final costs are compared.  Times are the best of ``--repeats`` warm runs; compile time
+   is the first call minus the warm time.
+2. Batch: many independent short trials (one gait cycle at 30 fps, torso only: shoulder
+   and hip markers, ``n_harmonics=1``, the nine Table 4 patterns with perturbed widths,
+   rotations, period and pose), fitted by ``jax.vmap`` of ``_lm`` over chunks (a vmapped
+   while loop runs until its slowest member converges, so chunks limit the straggler
+   cost) dispatched asynchronously, by ``jax.lax.map(batch_size=chunk)`` and by a Python
+   loop of single fits.  Throughput in fits/s; compile time separately.
+
+Targets (issue): speedup_vs_scipy_fd >= 30, speedup_vs_scipy_jax >= 5,
+batch_fits_per_s >= 1000 on 2 cores.  The JSON object (``--json``) is the last line on
+stdout; the table goes to stderr.  Timings on a shared machine are noisy: compare the
+ratios, which are measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.flatten_util import ravel_pytree
+from scipy.optimize import least_squares
+
+import gaitfit.fit as F
+from gaitfit.model import synthesize
+from gaitfit.patterns import PATTERNS, pattern
+
+warnings.simplefilter("ignore")
+
+TORSO = ("r_shoulder", "l_shoulder", "r_hip", "l_hip")
+RTOL = ATOL = 1e-8
+MAX_STEPS = 200
+
+
+def _log(*a):
+    print(*a, file=sys.stderr, flush=True)
+
+
+def _rot(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+def _observe(params, times, noise_mm, rng):
+    tr = synthesize(params, times=times, units="mm", fps=1.0 / (times[1] - times[0]))
+    pos = tr.positions @ _rot(rng).T + rng.uniform(-2000, 2000, 3)
+    pos = pos + rng.normal(scale=noise_mm / np.sqrt(3), size=pos.shape)
+    return tr.with_positions(pos).canonical()
+
+
+def _prepare(traj, *, joints=None, period_s=None, opts=None, pad=False):
+    """The problem as :func:`gaitfit.fit.fit` builds it (3D, one start)."""
+    opts = opts or F.FitOptions()
+    theta, data, _, _ = F._setup_3d(traj, joints, period_s, None, opts)
+    if pad:
+        data, _, _, _ = F._pad_data(data, theta)
+        theta = F._pad_theta(theta, data)
+    n_data = int(np.sum(data["w"])) * 3
+    prior = F._prior(theta, opts.prior_weight, n_data)
+    return F._to_jnp(theta), F._to_jnp(data), prior
+
+
+def _best(fn, n):
+    ts, out = [], None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts), out
+
+
+def _lm_args():
+    return (jnp.asarray(0.0), jnp.asarray(MAX_STEPS), jnp.asarray(RTOL), jnp.asarray(ATOL))
+
+
+# ---------------------------------------------------------------------------------------
+def single(cycles, fps, repeats, scipy_repeats, padded):
+    rng = np.random.default_rng(0)
+    p = pattern("1.10-4.00", torso_length=500.0)
+    times = np.arange(int(round(cycles * float(p.period_s) * fps))) / fps
+    traj = _observe(p, times, 5.0, rng)
+    th0, jd, prior = _prepare(traj)
+    d0 = jnp.asarray(0.0)
+    x0, unravel = ravel_pytree(th0)
+    args = (jd, prior, d0)
+    n_par = int(x0.size)
+    res_j = jax.jit(lambda x: F._residuals(unravel(x), args))
+    jac_j = jax.jit(jax.jacfwd(lambda x: F._residuals(unravel(x), args)))
+    n_res = int(res_j(x0).size)
+    _log(f"single fit: {len(times)} frames, {n_par} parameters, {n_res} residuals")
+
+    def cost(x):
+        r = np.asarray(res_j(jnp.asarray(x)))
+        return 0.5 * float(r @ r)
+
+    out = {"n_frames": len(times), "n_params": n_par, "n_residuals": n_res}
+
+    # ours
+    def ours():
+        return jax.block_until_ready(F._lm(th0, jd, prior, *_lm_args()))
+
+    t0 = time.perf_counter()
+    ours()
+    first = time.perf_counter() - t0
+    t_ours, o = _best(ours, repeats)
+    out.update(warm_fit_s=t_ours, compile_s=max(first - t_ours, 0.0), lm_steps=int(o[1]))
+    costs = {"ours": cost(ravel_pytree(o[0])[0])}
+    conv = {"ours": bool(o[2])}
+
+    if padded:
+        thp, jdp, prp = _prepare(traj, pad=True)
+
+        def ours_p():
+            return jax.block_until_ready(F._lm(thp, jdp, prp, *_lm_args()))
+
+        t0 = time.perf_counter()
+        ours_p()
+        fp = time.perf_counter() - t0
+        tp, _ = _best(ours_p, repeats)
+        out.update(
+            warm_fit_padded_s=tp,
+            compile_padded_s=max(fp - tp, 0.0),
+            padded_shape={
+                "frames": int(jdp["obs"].shape[0]),
+                "params": int(ravel_pytree(thp)[0].size),
+            },
+        )
+
+    # optimistix LM on the same residual
+    def optx_run():
+        return jax.block_until_ready(F._solve_optx(th0, jd, prior, d0, MAX_STEPS, RTOL, ATOL))
+
+    t0 = time.perf_counter()
+    optx_run()
+    fo = time.perf_counter() - t0
+    t_optx, oo = _best(optx_run, 1)  # slow: one warm run
+    out.update(optimistix_s=t_optx, optimistix_compile_s=max(fo - t_optx, 0.0))
+    out["optimistix_steps"] = int(oo[1])
+    costs["optimistix"] = cost(ravel_pytree(oo[0])[0])
+    conv["optimistix"] = bool(oo[2])
+
+    # scipy lm, same x0, same residual (jitted JAX -> numpy)
+    x0n = np.asarray(x0)
+
+    def f_np(x):
+        return np.asarray(res_j(x))
+
+    def j_np(x):
+        return np.asarray(jac_j(x))
+
+    f_np(x0n), j_np(x0n)  # compile
+    kw = dict(method="lm", x_scale="jac", xtol=RTOL, ftol=ATOL, gtol=1e-12, max_nfev=100000)
+    t_fd, rf = _best(lambda: least_squares(f_np, x0n, **kw), scipy_repeats)
+    t_jx, rj = _best(lambda: least_squares(f_np, x0n, jac=j_np, **kw), scipy_repeats)
+    costs["scipy_fd"], costs["scipy_jax"] = cost(rf.x), cost(rj.x)
+    conv["scipy_fd"], conv["scipy_jax"] = bool(rf.status > 0), bool(rj.status > 0)
+    out.update(
+        scipy_fd_s=t_fd,
+        scipy_jax_s=t_jx,
+        scipy_fd_nfev=int(rf.nfev),
+        scipy_jax_nfev=int(rj.nfev),
+        scipy_jax_njev=int(rj.njev or 0),
+    )
+    # cost of one residual / one jacfwd Jacobian call through numpy (what scipy pays)
+    out["residual_call_s"] = _best(lambda: f_np(x0n), 20)[0]
+    out["jacfwd_call_s"] = _best(lambda: j_np(x0n), 10)[0]
+
+    ref = min(costs.values())
+    out["cost"] = costs
+    out["cost_rel_diff"] = {k: (v - ref) / ref for k, v in costs.items()}
+    out["converged"] = conv
+    out["speedup_vs_scipy_fd"] = t_fd / t_ours
+    out["speedup_vs_scipy_jax"] = t_jx / t_ours
+    out["speedup_vs_optimistix"] = t_optx / t_ours
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+def _trials(n, seed=1):
+    """``n`` one-cycle torso-only trials of identical shape (36 frames at 30 fps)."""
+    rng = np.random.default_rng(seed)
+    fps = 30.0
+    times = np.arange(36) / fps
+    opts = F.FitOptions(n_harmonics=1)
+    ths, jds, prs, truth = [], [], [], []
+    for i in range(n):
+        base = pattern(PATTERNS[i % len(PATTERNS)], torso_length=500.0)
+        f = rng.normal(size=4)
+        p = base.__class__(
+            shoulder_width=float(base.shoulder_width) * (1 + 0.05 * f[0]),
+            hip_width=float(base.hip_width) * (1 + 0.05 * f[1]),
+            shoulder_rotation_deg=np.asarray(base.shoulder_rotation_deg) * (1 + 0.1 * f[2]),
+            hip_rotation_deg=np.asarray(base.hip_rotation_deg) * (1 + 0.1 * f[3]),
+            period_s=float(base.period_s) * (1 + 0.03 * rng.normal()),
+            phase=float(rng.uniform()),
+            torso_length=500.0,
+        )
+        traj = _observe(p, times, 5.0, rng)
+        # torso markers only: the period cannot be estimated without ankles, so the
+        # nominal one (1.17 s) starts the fit (it is still a fitted parameter)
+        th, jd, pr = _prepare(traj, joints=TORSO, period_s=float(base.period_s), opts=opts)
+        ths.append(th)
+        jds.append(jd)
+        prs.append(pr)
+        truth.append(float(p.shoulder_width) / (float(p.shoulder_width) + float(p.hip_width)))
+
+    def stack(xs):
+        return jax.tree.map(lambda *a: jnp.stack(a), *xs)
+
+    return stack(ths), stack(jds), stack(prs), np.asarray(truth)
+
+
+def _take(tree, i0, i1):
+    return jax.tree.map(lambda a: a[i0:i1], tree)
+
+
+def _lm1(th, jd, pr):
+    return F._lm(th, jd, pr, *_lm_args())
+
+
+def batch(n, chunks, laxmap_chunks, threads, seq_n, reps):
+    t0 = time.perf_counter()
+    TH, JD, PR, truth = _trials(n)
+    _log(f"batch: built {n} trials in {time.perf_counter() - t0:.1f} s")
+    P = int(ravel_pytree(_take(TH, 0, 1))[0].size)
+    out = {
+        "n_trials": n,
+        "trial": {"frames": int(JD["obs"].shape[1]), "params": P, "joints": list(TORSO)},
+        "variants": {},
+    }
+    vm = jax.jit(jax.vmap(_lm1))
+
+    def summarise(name, t, compile_s, res, extra=None):
+        th, steps, conv = res[0], np.asarray(res[1]), np.asarray(res[2])
+        s, h = np.exp(np.asarray(th["log_s"])), np.exp(np.asarray(th["log_h"]))
+        cm_err = np.abs(s / (s + h) - truth[: len(s)])
+        v = {
+            "fits_per_s": len(steps) / t,
+            "wall_s": t,
+            "compile_s": compile_s,
+            "converged": int(conv.sum()),
+            "steps_median": float(np.median(steps)),
+            "steps_max": int(steps.max()),
+            "cm_abs_err_median": float(np.median(cm_err)),
+            **(extra or {}),
+        }
+        out["variants"][name] = v
+        _log(
+            f"  {name:28s} {v['fits_per_s']:8.1f} fits/s  wall {t:7.2f} s  compile "
+            f"{compile_s:6.1f} s  converged {v['converged']}/{len(steps)}  steps med "
+            f"{v['steps_median']:.0f} max {v['steps_max']}"
+        )
+
+    def cat(parts):
+        return jax.tree.map(lambda *a: jnp.concatenate(a), *parts)
+
+    # chunked vmap, chunks dispatched asynchronously (XLA's CPU client may overlap them)
+    for c in chunks:
+        n_c = (n // c) * c
+        if n_c == 0:
+            continue
+
+        def run(c=c, n_c=n_c):
+            outs = [
+                vm(_take(TH, i, i + c), _take(JD, i, i + c), _take(PR, i, i + c))
+                for i in range(0, n_c, c)
+            ]
+            return jax.block_until_ready(cat([(o[0], o[1], o[2]) for o in outs]))
+
+        t0 = time.perf_counter()
+        jax.block_until_ready(vm(_take(TH, 0, c), _take(JD, 0, c), _take(PR, 0, c)))
+        first = time.perf_counter() - t0
+        t, res = _best(run, reps)
+        steps = np.asarray(res[1]).reshape(-1, c)
+        eff = float(steps.sum() / (steps.max(1).sum() * c))
+        summarise(
+            f"vmap chunk={c}",
+            t * n / n_c,
+            max(first - t * c / n_c, 0.0),
+            res,
+            {"chunk": c, "lane_efficiency": eff, "n_timed": n_c},
+        )
+        if threads > 1:
+            # the same chunks from `threads` Python threads (each blocks on its own chunk)
+            def run_t(c=c, n_c=n_c):
+                def one(i):
+                    o = vm(_take(TH, i, i + c), _take(JD, i, i + c), _take(PR, i, i + c))
+                    return jax.block_until_ready((o[0], o[1], o[2]))
+
+                with ThreadPoolExecutor(threads) as ex:
+                    return cat(list(ex.map(one, range(0, n_c, c))))
+
+            t, res = _best(run_t, reps)
+            summarise(
+                f"vmap chunk={c} x{threads} threads",
+                t * n / n_c,
+                0.0,
+                res,
+                {"chunk": c, "threads": threads, "n_timed": n_c},
+            )
+
+    # jax.lax.map(batch_size=chunk) over the whole batch in one call
+    for c in laxmap_chunks:
+        bs = None if c <= 1 else c  # batch_size=None: a compiled sequential loop
+        lm_map = jax.jit(
+            lambda th, jd, pr, bs=bs: jax.lax.map(
+                lambda a: _lm1(*a)[:3], (th, jd, pr), batch_size=bs
+            )
+        )
+        t0 = time.perf_counter()
+        jax.block_until_ready(lm_map(TH, JD, PR))
+        first = time.perf_counter() - t0
+        t, res = _best(lambda lm_map=lm_map: jax.block_until_ready(lm_map(TH, JD, PR)), 1)
+        summarise(f"lax.map batch_size={bs}", t, max(first - t, 0.0), res, {"chunk": c})
+
+    # sequential Python loop of single jitted fits (no vmap)
+    if seq_n:
+        k = min(seq_n, n)
+        one = _take(TH, 0, 1), _take(JD, 0, 1), _take(PR, 0, 1)
+        sq = [jax.tree.map(lambda a, i=i: a[i], (TH, JD, PR)) for i in range(k)]
+        t0 = time.perf_counter()
+        jax.block_until_ready(_lm1(*sq[0]))
+        first = time.perf_counter() - t0
+        del one
+
+        def run_seq():
+            return [jax.block_until_ready(_lm1(*a)) for a in sq]
+
+        t, res = _best(run_seq, 1)
+        stacked = (
+            jax.tree.map(lambda *a: jnp.stack(a), *[r[0] for r in res]),
+            jnp.stack([r[1] for r in res]),
+            jnp.stack([r[2] for r in res]),
+        )
+        summarise("sequential single fits", t, max(first - t / k, 0.0), stacked, {"n_timed": k})
+
+    best = max(out["variants"].items(), key=lambda kv: kv[1]["fits_per_s"])
+    out["best_variant"] = best[0]
+    out["batch_fits_per_s"] = best[1]["fits_per_s"]
+    out["chunk"] = best[1].get("chunk")
+    out["batch_compile_s"] = best[1]["compile_s"]
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="2 cycles at 30 fps, 200 trials")
+    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ap.add_argument("--batch", type=int, default=None, help="number of batch trials")
+    ap.add_argument("--chunks", default=None, help="comma-separated vmap chunk sizes")
+    ap.add_argument(
+        "--laxmap", default=None, help="comma-separated lax.map batch sizes (1: sequential)"
+    )
+    ap.add_argument(
+        "--threads", type=int, default=1, help="also dispatch the chunks from N Python threads"
+    )
+    ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--padded", action="store_true", help="also time the padded problem")
+    a = ap.parse_args(argv)
+    q = a.quick
+    cycles, fps = (2.0, 30.0) if q else (4.0, 60.0)
+    n = a.batch or (200 if q else 1000)
+    chunks = [int(c) for c in (a.chunks or ("16" if q else "8,16,32,64")).split(",") if c]
+    lax_chunks = [int(c) for c in (a.laxmap or ("1" if q else "1,16")).split(",") if c]
+    repeats = a.repeats or (5 if q else 7)
+    from importlib.metadata import version
+
+    info = {
+        "python": sys.version.split()[0],
+        "jax": jax.__version__,
+        "jaxlib": version("jaxlib"),
+        "optimistix": version("optimistix"),
+        "scipy": version("scipy"),
+        "numpy": np.__version__,
+        "cpu_count": os.cpu_count(),
+        "sched_cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "load_avg_start": list(os.getloadavg()),
+        "machine": platform.machine(),
+        "processor": platform.processor() or platform.platform(),
+        "devices": [str(d) for d in jax.devices()],
+        "mode": "quick" if q else "full",
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
+    _log("versions:", {k: info[k] for k in ("jax", "jaxlib", "optimistix", "scipy", "cpu_count")})
+    t_all = time.perf_counter()
+    s = single(cycles, fps, repeats, 2 if q else 3, a.padded)
+    _log(
+        f"\n{'solver':34s} {'warm s':>9s} {'compile s':>9s} {'ours x':>7s} {'cost':>12s} "
+        f"{'rel diff':>9s} {'conv':>5s}"
+    )
+    rows = [
+        ("ours (_lm)", s["warm_fit_s"], s["compile_s"], "ours"),
+        ("optimistix LM (_solve_optx)", s["optimistix_s"], s["optimistix_compile_s"], "optimistix"),
+        ("scipy lm, FD jacobian", s["scipy_fd_s"], None, "scipy_fd"),
+        ("scipy lm, jitted jacfwd", s["scipy_jax_s"], None, "scipy_jax"),
+    ]
+    for name, t, c, k in rows:
+        cs = "-" if c is None else f"{c:.1f}"
+        _log(
+            f"{name:34s} {t:9.4f} {cs:>9s} {t / s['warm_fit_s']:7.2f} {s['cost'][k]:12.4f} "
+            f"{s['cost_rel_diff'][k]:9.1e} {str(s['converged'][k]):>5s}"
+        )
+    _log(
+        f"(ours {s['lm_steps']} steps; optimistix {s['optimistix_steps']}; scipy FD nfev "
+        f"{s['scipy_fd_nfev']}, scipy jac nfev {s['scipy_jax_nfev']} njev "
+        f"{s['scipy_jax_njev']}; one residual call {s['residual_call_s'] * 1e3:.2f} ms, one "
+        f"jacfwd call {s['jacfwd_call_s'] * 1e3:.2f} ms)"
+    )
+    if "warm_fit_padded_s" in s:
+        _log(f"padded problem as fit() runs it {s['padded_shape']}: {s['warm_fit_padded_s']:.4f} s")
+    _log(f"\nbatch of {n} one-cycle torso-only fits:")
+    b = batch(n, chunks, lax_chunks, a.threads, 20 if q else 50, 1 if q else 2)
+    targets = {
+        "speedup_vs_scipy_fd": {"target": 30.0, "value": s["speedup_vs_scipy_fd"]},
+        "speedup_vs_scipy_jax": {"target": 5.0, "value": s["speedup_vs_scipy_jax"]},
+        "batch_fits_per_s": {"target": 1000.0, "value": b["batch_fits_per_s"]},
+    }
+    for v in targets.values():
+        v["met"] = bool(v["value"] >= v["target"])
+    info["load_avg_end"] = list(os.getloadavg())
+    info["total_s"] = time.perf_counter() - t_all
+    res = {
+        "speedup_vs_scipy_fd": s["speedup_vs_scipy_fd"],
+        "speedup_vs_scipy_jax": s["speedup_vs_scipy_jax"],
+        "speedup_vs_optimistix": s["speedup_vs_optimistix"],
+        "batch_fits_per_s": b["batch_fits_per_s"],
+        "compile_s": s["compile_s"],
+        "warm_fit_s": s["warm_fit_s"],
+        "scipy_fd_s": s["scipy_fd_s"],
+        "scipy_jax_s": s["scipy_jax_s"],
+        "optimistix_s": s["optimistix_s"],
+        "n_params": s["n_params"],
+        "n_residuals": s["n_residuals"],
+        "targets": targets,
+        "single": s,
+        "batch": b,
+        "machine": info,
+        "jax_version": jax.__version__,
+        "cpu_count": os.cpu_count(),
+    }
+    _log(
+        "\ntargets:",
+        {k: (round(v["value"], 2), "met" if v["met"] else "MISSED") for k, v in targets.items()},
+    )
+    if a.json:
+        print(json.dumps(res))
+    return res
+
+
+if __name__ == "__main__":
+    main()
