@@ -203,8 +203,8 @@ method, inflated for the residuals' lag-1 autocorrelation); `null` means the fit
 the index (a warning below says why).  Residuals are in the file's units (mm for the C3D,
 m elsewhere).  "frames (fitted)": real recordings hold standing, turns and non-gait moves,
 so the fit keeps the longest stretch of steady walking (see the warnings).  Wall time is
-one fit on a shared 2-core machine after JAX compilation (the first fit of each frame
-bucket also compiles, ~20-60 s).
+that run's fit on a shared, loaded 2-core machine (the first fit of each frame-count
+bucket includes JAX compilation, ~20-40 s).
 """
 
 LITERATURE = """## Against the thesis and the literature
@@ -218,15 +218,26 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
 
 {cmu_text}
 
-- **Shoulders vs hips in size**: the CMU walkers' shoulder/hip joint-centre ratio is about
-  1.8-2.0 (Cm ≈ 0.65-0.67, shoulders wider than hip joint centres), more than the thesis's
-  male pattern; this is a real-anatomy value (hip *joint centres*, Harrington regression
-  for the C3D), not Cutting's shoulder vs hip *surface* width.
-- **Torsion ratio**: no real walker here supports the thesis's 4:1 male pattern.  Where
-  the fit resolves it (see table) it is at or below 1, i.e. the hips yaw at least as much
-  as the shoulders, as the gait literature says.  This contradicts the thesis's male
-  4:1 pattern for the two CMU men-or-women (CMU does not label sex), and the Kinect
-  data cannot resolve hip yaw at all.
+- **Yaw**: on both natural CMU walks the fitted hips yaw more than the shoulders (02_01:
+  hip ≈ 5.5° vs shoulder ≈ 1.3°, the same ordering as the README's marker measurement of
+  ±7.9° vs ±2.5°; 35_01: 5.3° vs 4.0°).  The torsion ratio is 0.75 ± 0.24 on 35_01 and
+  withheld on 02_01 (its point value, about 0.24, has a stderr of 0.18).  Neither is near
+  the thesis's 4:1 male pattern; both lie between 1:4 and 1:1.  CMU does not label sex,
+  so this says nothing about the thesis's sex split, only that real walkers' torsion
+  ratios sit below 1, against the thesis's synthetic male walker.
+- **Shoulders vs hips in size**: the CMU walkers' shoulder/hip ratio is 1.85-2.03 (Cm
+  0.65-0.67).  The "hips" here are hip *joint centres* (Harrington regression from the
+  pelvis markers for the C3D, skeleton joints for the AMC), which are much narrower
+  than the pelvis surface, so this is not Cutting's shoulder-vs-hip width and should not
+  be read against his Cm values.
+- **Stability** (tests/test_real_data.py): with the first or last 10 % of the frames cut
+  (02_01, 35_01, Person002) every non-null index moves by less than the combined stderr
+  of the two fits, except the hip pitch (the model's constant pelvic tilt), which is
+  weakly identified: 35_01 gives −26.5 ± 8.4° on all frames but −0.7 ± 11.2° with the
+  first 10 % cut.  Do not read the hip pitch from real data.
+- **131_01** (stylised start-walk-stop): only 284 frames (about 2 cycles) are steady
+  walking; the rest are dance-like moves.  The fit leaves 10 cm RMS and resolves no
+  size or torsion index: the data cannot support them.
 - **Residuals**: the model (circles about Cm, Table 3 limbs, sinusoidal rotations) leaves
   ~14 mm RMS on the CMU C3D (≤ 25 mm asked) with strongly time-correlated residuals: real
   gait is not the thesis's idealised pattern, and the stderrs are inflated for it.
@@ -239,17 +250,20 @@ jitter by 2-3 cm from frame to frame, so the fit withholds every hip-based index
 rotations, Cm, shoulder/hip ratio, torsion ratio) for them; only the period and the
 shoulder rotations remain.  The sensor turns to follow each walker on a semicircle, and
 each walker stands, walks, turns back and walks again: the fit keeps the longest steady
-stretch (6-9 s).
+stretch (7-10 s).
 
 {sex_table}
 
 How to read this: with 3 vs 3 subjects the smallest possible permutation p is 0.10
 (2 of 20 labellings), and an exact 3-3 split by some threshold happens by chance with
 probability 0.10 for *each* index, so nothing here is evidence of a sex difference; six
-subjects cannot show one.  The period differences follow the subjects' heights (the
-shortest walkers have the shortest cycles) at least as plausibly as their sex.  The
-shoulder-rotation amplitudes from Kinect are at the level of its noise (stderrs of
-several degrees).
+subjects cannot show one.  Three indices were compared, so the chance that at least
+one splits the sexes exactly is larger still.  The shoulder-pitch split (men leaning
+slightly forward, women slightly back) rests on per-subject values that are each within
+about one stderr of zero.  The shoulder yaw is unresolved for every Kinect subject.  The
+period does not follow height either: the tallest subject (006, 1.90 m) has the shortest
+cycle.  The Kinect residuals (7-12 cm RMS) are those of a noisy skeleton whose far-side
+limbs are inferred and whose left/right labels swap at times, not of the model alone.
 """
 
 SOURCES = """## Data sources and terms
@@ -298,11 +312,15 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "docs" / "real_data.md"))
     ap.add_argument("--json", default=None, help="also write the result JSON here")
+    ap.add_argument("--from-json", default=None, help="render saved results (no fitting)")
     a = ap.parse_args(argv)
     results = {}
+    if a.from_json:
+        results = json.loads(Path(a.from_json).read_text())
     for rel in FILES:
-        results[rel] = analyse(rel)
-        print(f"{rel}: {results[rel]['wall_s']:.1f} s", flush=True)
+        if rel not in results:
+            results[rel] = analyse(rel)
+            print(f"{rel}: {results[rel]['wall_s']:.1f} s", flush=True)
     Path(a.out).write_text(render(results))
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1))
