@@ -401,6 +401,7 @@ def _client(scheduler: str | None, workers: int | None, n_tasks: int):
             env=worker_env(),
         )
         client = Client(cluster, set_as_default=False)
+        _pin_workers(client, n)
         try:
             yield client
         finally:
@@ -408,6 +409,30 @@ def _client(scheduler: str | None, workers: int | None, n_tasks: int):
                 client.close(timeout=10)
             with contextlib.suppress(Exception):
                 cluster.close(timeout=20)
+
+
+def _pin_to_core(core: int) -> None:
+    """Pin every thread of this worker process to one core (new threads inherit it).
+
+    The XLA CPU runtime starts helper threads whatever its flags say; pinning keeps one
+    worker on one core, so N local workers use N cores without oversubscribing."""
+    with contextlib.suppress(AttributeError, OSError):
+        for tid in os.listdir("/proc/self/task"):
+            with contextlib.suppress(OSError, ValueError):
+                os.sched_setaffinity(int(tid), {core})
+
+
+def _pin_workers(client, n: int) -> None:
+    """Give each local worker its own core (Linux; a no-op elsewhere)."""
+    if not hasattr(os, "sched_getaffinity"):
+        return
+    cores = sorted(os.sched_getaffinity(0))
+    if len(cores) < 2 or n > len(cores):
+        return
+    with contextlib.suppress(Exception):
+        client.wait_for_workers(n, timeout=60)
+        for i, addr in enumerate(sorted(client.scheduler_info()["workers"])):
+            client.run(_pin_to_core, cores[i % len(cores)], workers=[addr])
 
 
 def _future_result(fut, path: str) -> dict:
