@@ -9,7 +9,6 @@ no hang.  Most cases call ``gaitfit.cli.main`` in-process (JAX compiles once); a
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -258,11 +257,6 @@ def test_very_long_recording_is_fitted(capfd, long_npz):
 # ---- every command ---------------------------------------------------------------------------
 # {w}: a good 3D walker CSV, {avi}: a good video, {d}: the inputs folder, {o}: the output
 # folder (fresh for each case).  Each case must end with the error contract.
-_NO_REPORT = pytest.mark.xfail(
-    importlib.util.find_spec("gaitfit.report") is None,
-    strict=True,
-    reason="gaitfit.report does not exist yet: 'report' ends in an internal error",
-)
 CASES = [
     ("synth bad pattern", "synth --pattern walk-fast --out {o}/s.csv"),
     ("synth zero cycles", "synth --pattern 1.10-4.00 --cycles 0 --out {o}/s.csv"),
@@ -296,9 +290,9 @@ CASES = [
     ("roundtrip bad pattern", "roundtrip --pattern 0-4 --json {o}/r.json"),
     ("roundtrip negative noise", "roundtrip --pattern 1.10-4.00 --noise -1 --json {o}/r.json"),
     ("roundtrip zero cycles", "roundtrip --pattern 1.10-4.00 --cycles 0 --json {o}/r.json"),
-    pytest.param("report empty", "report {d}/empty.csv --out {o}/r.html", marks=_NO_REPORT),
-    pytest.param("report missing", "report {d}/missing.csv --out {o}/r.html", marks=_NO_REPORT),
-    pytest.param("report non-video", "report {d}/notes.avi --out {o}/r.html", marks=_NO_REPORT),
+    ("report empty", "report {d}/empty.csv --out {o}/r.html"),
+    ("report missing", "report {d}/missing.csv --out {o}/r.html"),
+    ("report non-video", "report {d}/notes.avi --out {o}/r.html"),
     ("batch nothing matches", "batch {d}/*.c3d --out {o}/b.jsonl"),
     ("batch missing", "batch {d}/missing.csv --out {o}/b.jsonl"),
     ("batch empty folder", "batch {d}/emptydir --out {o}/b.jsonl"),
