@@ -426,8 +426,13 @@ def rotation_amplitudes(
         a = ser[part]
         roll = _harmonic_fit(times, a[:, 0], omega, 2, trend_deg)[0][0]
         yaw = _harmonic_fit(times, a[:, 1], omega, 2, trend_deg)[0][0]
-        harms, mean = _harmonic_fit(times, a[:, 2], omega, 2, trend_deg)
-        z = 2.0 * harms[1] if part == "shoulder" else mean
+        try:
+            harms, mean = _harmonic_fit(times, a[:, 2], omega, 2, trend_deg)
+            z = 2.0 * harms[1] if part == "shoulder" else mean
+        except GaitfitError:
+            # the per-frame pitch inversion failed on too many frames (e.g. a Kinect
+            # skeleton): the pitch is not measurable, roll and yaw still are
+            z = float("nan")
         out[part] = (roll, yaw, z)
     out["period_s"] = float(period_s)
     return out
