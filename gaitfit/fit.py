@@ -849,6 +849,29 @@ def _steady_window(traj, period_s, up, max_turn_deg=45.0):
     return best[0], best[1], P0
 
 
+def _body_size(p) -> float:
+    """Torso length in data units: median shoulder-hip midpoint distance, else from the
+    legs (hip to ankle ~ 1.5 torso), else a quarter of the data's span."""
+    ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
+    tl = np.linalg.norm(ms - mh, axis=-1)
+    tl = tl[np.isfinite(tl)]
+    if tl.size:
+        L0 = float(np.median(tl))
+    else:
+        d = np.concatenate(
+            [np.linalg.norm(p[:, _J[f"{s}_hip"]] - p[:, _J[f"{s}_ankle"]], axis=-1) for s in "rl"]
+        )
+        d = d[np.isfinite(d)]
+        if d.size:
+            L0 = float(np.median(d)) / 1.5
+        else:
+            span = np.nanmax(np.nanmax(p, axis=(0, 1)) - np.nanmin(p, axis=(0, 1)))
+            L0 = float(span) / 4.0
+    if not np.isfinite(L0) or L0 <= 0:
+        raise GaitfitError("cannot find the body's size from the data")
+    return L0
+
+
 def _setup_3d(traj, joints, period_s, up, opts):
     pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
     p = np.where(valid[..., None], pos, np.nan)
@@ -857,22 +880,7 @@ def _setup_3d(traj, joints, period_s, up, opts):
     u = up_vector(full if full.shape[0] == p.shape[0] else p, up)
     # torso length and lateral direction
     ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
-    tl = np.linalg.norm(ms - mh, axis=-1)
-    tl = tl[np.isfinite(tl)]
-    if tl.size:
-        L0 = float(np.median(tl))
-    else:
-        # no torso: scale from leg length (femur + tibia = 1.54 torso)
-        legs = []
-        for side in "rl":
-            d = np.linalg.norm(p[:, _J[f"{side}_hip"]] - p[:, _J[f"{side}_ankle"]], axis=-1)
-            legs.append(d)
-        d = np.concatenate(legs)
-        d = d[np.isfinite(d)]
-        span = np.nanmax(np.nanmax(p, axis=(0, 1)) - np.nanmin(p, axis=(0, 1)))
-        L0 = float(np.median(d)) / 1.5 if d.size else float(span) / 4.0
-    if not np.isfinite(L0) or L0 <= 0:
-        raise GaitfitError("cannot find the body's size from the data")
+    L0 = _body_size(p)
     _motion_check(pos, valid, L0)
     lat_parts = []
     for a, b in (
@@ -953,22 +961,7 @@ def _setup_2d(traj, joints, period_s, opts, azimuth_hint=None):
         pos = pos * np.array([1.0, -1.0])
     p = np.where(valid[..., None], pos, np.nan)
     ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
-    tl = np.linalg.norm(ms - mh, axis=-1)
-    tl = tl[np.isfinite(tl)]
-    if tl.size:
-        L0 = float(np.median(tl))
-    else:
-        d = np.concatenate(
-            [np.linalg.norm(p[:, _J[f"{s}_hip"]] - p[:, _J[f"{s}_ankle"]], axis=-1) for s in "rl"]
-        )
-        d = d[np.isfinite(d)]
-        if d.size:
-            L0 = float(np.median(d)) / 1.5
-        else:
-            span = np.nanmax(np.nanmax(p, axis=(0, 1)) - np.nanmin(p, axis=(0, 1)))
-            L0 = float(span) / 4.0
-    if not np.isfinite(L0) or L0 <= 0:
-        raise GaitfitError("cannot find the body's size from the data")
+    L0 = _body_size(p)
     _motion_check(pos, valid, L0)
     c = np.nanmean(p, axis=1)
     vel = np.nanmean(np.diff(c, axis=0), axis=0) * fps
