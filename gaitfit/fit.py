@@ -451,13 +451,186 @@ def _pseudo_huber_and_slope(r, delta):
     return rr, slope
 
 
+def _param_groups(theta, data):
+    """How the flat parameters enter the per-frame vector ``z``, grouped by time basis.
+
+    Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
+    kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
+    ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
+    heading coefficients the B-spline basis, the oscillation its 4 terms, phase and
+    ``log_T`` act on ``phi`` (basis ``1, -t/T``), and the remaining scalars each have
+    their own coefficient ``u`` (basis 1).  Returns ``(groups, pos)``: a list of
+    ``(z_index (n,), u (T, n) or None, basis (T, K))``, whose parameters are ordered
+    ``(i, k)`` group after group, and ``pos`` (P,), the position in that order of each
+    parameter in ``ravel_pytree`` order (sorted keys, each leaf raveled).
+    """
+    dim = data["obs"].shape[-1]
+    nz = _NZ[dim]
+    t = data["t"]
+    n = t.shape[0]
+    d2r = jnp.pi / 180.0
+    phi, basis, _, b4, _ = _phase_terms(theta, t)
+    sn, cs = jnp.sin(_TWO_PI * phi), jnp.cos(_TWO_PI * phi)
+    B = data["B"]
+    nb, kl = B.shape[1], basis.shape[1]
+    one = jnp.ones(n)
+    path0 = 37 if dim == 3 else 36
+    sizes = {k: int(np.size(theta[k])) for k in theta}
+    offset, o = {}, 0
+    for k in sorted(theta):
+        offset[k] = o
+        o += sizes[k]
+    groups, order = [], []  # order: ravel index of each parameter in group order
+
+    def add(z, u, bas, ravel_idx):
+        groups.append((np.asarray(z), u, bas))
+        order.extend(int(i) for i in np.asarray(ravel_idx).reshape(-1))
+
+    # limb (8, 2, kl): z = 6 + (2 m + a), parameter (i, k) is already ravel order
+    add(6 + np.arange(16), None, d2r * basis, offset["limb"] + np.arange(16 * kl))
+    # path (nb, dim): parameter (i = axis c, k = knot) is ravel index k * dim + c
+    add(
+        path0 + np.arange(dim),
+        None,
+        B,
+        offset["path"] + np.arange(nb)[None, :] * dim + np.arange(dim)[:, None],
+    )
+    if dim == 3:
+        add([34], None, B, offset["heading"] + np.arange(nb))
+    add(30 + np.arange(3), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
+    add(
+        [nz],
+        None,
+        jnp.stack([one, -t / jnp.exp(theta["log_T"])], -1),
+        [offset["phase"], offset["log_T"]],
+    )
+    # scalars: (key, element) -> z, u(t)
+    sc = [
+        ("rot_s", 0, 0, -d2r * sn),
+        ("rot_s", 1, 1, -d2r * cs),
+        ("rot_s", 2, 2, d2r * sn**2),
+        ("rot_h", 0, 3, d2r * sn),
+        ("rot_h", 1, 4, d2r * cs),
+        ("rot_h", 2, 5, d2r * one),
+        ("log_s", 0, 22, one * jnp.exp(theta["log_s"])),
+        ("log_h", 0, 23, one * jnp.exp(theta["log_h"])),
+    ]
+    sc += [("log_seg", i, 24 + i, one * jnp.exp(theta["log_seg"][i])) for i in range(4)]
+    sc += [("head", 0, 28, one), ("head", 1, 29, one)]
+    sc += [("log_L", 0, 33, one * jnp.exp(theta["log_L"]))]
+    if dim == 3:
+        sc += [("tilt", 0, 35, one), ("tilt", 1, 36, one)]
+    else:
+        sc += [("az", 0, 34, one), ("el", 0, 35, one)]
+    add(
+        [z for _, _, z, _ in sc],
+        jnp.stack([u for *_, u in sc], -1),
+        one[:, None],
+        [offset[k] + i for k, i, _, _ in sc],
+    )
+    order = np.asarray(order)
+    assert np.array_equal(np.sort(order), np.arange(o)), "parameter groups miss a leaf"
+    pos = np.empty(o, dtype=int)
+    pos[order] = np.arange(o)
+    return groups, pos
+
+
+def _grouped_normal_matrix(groups, Mz, gz):
+    """``sum_t A_t^T Mz_t A_t`` and ``sum_t A_t^T gz_t`` in group order: one small GEMM
+    over frames per pair of groups (``P^2 T`` multiply-adds in all)."""
+    T = Mz.shape[0]
+    us = [jnp.ones((T, len(z))) if u is None else u for z, u, _ in groups]
+    rows, gs = [], []
+    for a, (za, _, ba) in enumerate(groups):
+        row = []
+        for b, (zb, _, bb) in enumerate(groups):
+            if b < a:
+                row.append(None)
+                continue
+            Mab = Mz[:, za][:, :, zb] * us[a][:, :, None] * us[b][:, None, :]
+            Bab = (ba[:, :, None] * bb[:, None, :]).reshape(T, -1)
+            na, nb_, ka, kb = len(za), len(zb), ba.shape[1], bb.shape[1]
+            blk = (Mab.reshape(T, -1).T @ Bab).reshape(na, nb_, ka, kb)
+            row.append(blk.transpose(0, 2, 1, 3).reshape(na * ka, nb_ * kb))
+        rows.append(row)
+        gs.append(jnp.einsum("ti,tk->ik", gz[:, za] * us[a], ba).reshape(-1))
+    n = len(groups)
+    full = [[rows[a][b] if b >= a else rows[b][a].T for b in range(n)] for a in range(n)]
+    return jnp.block(full), jnp.concatenate(gs)
+
+
 def _normal_equations(theta, data, prior, delta):
     """Residuals and the Gauss-Newton normal equations at ``theta``.
 
     Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals, the total cost
     (data + priors), the gradient ``J^T r``, the Gauss-Newton matrix ``J^T J`` and its
-    data-only part (for the covariance).  The full Jacobian is formed once and never
-    copied: only ``P x P`` matrices leave this function.
+    data-only part (for the covariance).
+
+    The parameters act on the joints only through the per-frame vector ``z``
+    (``J_t = Jz_t A_t``), so ``J^T J = sum_t A_t^T (Jz_t^T Jz_t) A_t``: the 39 residual
+    rows of a frame are first folded into the 41 x 41 matrix ``Jz_t^T Jz_t``, and each
+    parameter touches one component of ``z`` through a shared time basis
+    (:func:`_param_groups`).  That is ~15x fewer operations than forming the (T*39, P)
+    Jacobian and its Gram matrix (:func:`_normal_equations_dense`, kept as the
+    reference in the tests).
+    """
+    dim = data["obs"].shape[-1]
+    world = _world3 if dim == 3 else _world2
+    Z = _frame_z(theta, data, dim)
+    y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)  # (T,13,D), (T,13,D,nz)
+    wt = (data["w"] / data["unit"])[..., None]
+    r = ((y - data["obs"]) * wt).reshape(-1)
+    rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
+    robust = delta > 0
+    n = Z.shape[0]
+    row = jnp.broadcast_to(wt, y.shape).reshape(n, -1)
+    row = jnp.where(robust, row * slope.reshape(n, -1), row)
+    r = jnp.where(robust, rr, r)
+    Jz = Jz.reshape(n, -1, Z.shape[1])
+    J_phi = jnp.einsum("trk,tk->tr", Jz, _dz_dphi(theta, data, Z.shape[1]))
+    Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row[..., None]  # (T, R, nz + 1)
+    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
+    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    groups, pos = _param_groups(theta, data)
+    Hg, gg = _grouped_normal_matrix(groups, Mz, gz)
+    H_data, g = Hg[pos][:, pos], gg[pos]
+    H, g, pr = _add_prior(theta, prior, H_data, g)
+    cost = jnp.sum(r**2) + jnp.sum(pr**2)
+    return r, cost, g, H, H_data
+
+
+def _add_prior(theta, prior, H, g):
+    """Add the weak priors' Gauss-Newton terms.  Each prior residual involves exactly
+    one parameter (and each parameter at most one), so ``Jp^T Jp`` is diagonal."""
+    flat, unravel = ravel_pytree(theta)
+    pr = _prior_residuals(theta, prior)
+    Jp = jax.jacfwd(lambda x: _prior_residuals(unravel(x), prior))(flat)
+    H = H + jnp.diag(jnp.sum(Jp * Jp, 0))
+    return H, g + Jp.T @ pr, pr
+
+
+def _dz_dphi(theta, data, nz):
+    """``d z / d phi`` (T, nz): torso angles, limb angles and the oscillation."""
+    t = data["t"]
+    d2r = jnp.pi / 180.0
+    phi, _, dbasis, _, db4 = _phase_terms(theta, t)
+    sn, cs = jnp.sin(_TWO_PI * phi), jnp.cos(_TWO_PI * phi)
+    dsn, dcs = _TWO_PI * cs, -_TWO_PI * sn
+    rs, rh = theta["rot_s"], theta["rot_h"]
+    dz = jnp.zeros((t.shape[0], nz))
+    dz = dz.at[:, 0:3].set(d2r * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, rs[2] * 2 * sn * dsn], -1))
+    dz = dz.at[:, 3:5].set(d2r * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1))
+    dz = dz.at[:, 6:22].set(d2r * (dbasis @ theta["limb"].reshape(16, -1).T))
+    return dz.at[:, 30:33].set(db4 @ theta["osc"].T)
+
+
+def _normal_equations_dense(theta, data, prior, delta):
+    """Residuals and the Gauss-Newton normal equations at ``theta``.
+
+    Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals, the total cost
+    (data + priors), the gradient ``J^T r``, the Gauss-Newton matrix ``J^T J`` and its
+    data-only part (for the covariance), from the full (T*13*D, P) Jacobian of
+    :func:`_predict_and_jac`: the reference for :func:`_normal_equations`.
     """
     y, Jy = _predict_and_jac(theta, data)
     wt = (data["w"] / data["unit"])[..., None]

@@ -79,6 +79,39 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
         np.testing.assert_allclose(J[..., i], fd, atol=1e-6 * scale)
 
 
+@pytest.mark.parametrize("dim", [3, 2])
+@pytest.mark.parametrize("delta", [0.0, 0.02])
+def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
+    # _normal_equations folds each frame's rows into z-space (J^T J = sum A^T Mz A);
+    # the reference forms the full (T*13*D, P) Jacobian and its Gram matrix, and that
+    # Jacobian is itself checked against autodiff and finite differences above.
+    tr = synthesize(pattern("0.90-0.25"), fps=30, cycles=1.3)
+    if dim == 3:
+        theta, data, *_ = F._setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
+        theta["tilt"] = np.array([0.04, 0.02])
+    else:
+        uv = np.asarray(project(Camera(azimuth_deg=40.0), jnp.asarray(tr.positions)))
+        t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
+        theta, data, *_ = F._setup_2d(t2, None, 35 / 30, F.FitOptions())
+        data["R_align"] = np.eye(3)
+    rng = np.random.default_rng(3)
+    theta["osc"] = rng.normal(size=(3, 4)) * 0.05
+    theta["rot_h"] = np.asarray(theta["rot_h"]) + rng.normal(size=3)
+    data["w"] = data["w"] * (rng.uniform(size=data["w"].shape) > 0.2)  # missing values
+    data, theta, *_ = F._pad_data(data, theta)
+    theta = F._pad_theta(theta, data)
+    jd, th = F._to_jnp(data), F._to_jnp(theta)
+    prior = F._prior(theta, 1.0, int(np.sum(data["w"])) * dim)
+    a = jax.jit(F._normal_equations)(th, jd, prior, jnp.asarray(delta))
+    b = jax.jit(F._normal_equations_dense)(th, jd, prior, jnp.asarray(delta))
+    for x, y, name in zip(a, b, ("r", "cost", "g", "H", "H_data")):
+        x, y = np.asarray(x), np.asarray(y)
+        np.testing.assert_allclose(
+            x, y, rtol=0, atol=1e-12 * max(np.abs(y).max(), 1.0), err_msg=name
+        )
+    assert np.abs(np.asarray(a[3])).max() > 0
+
+
 @pytest.mark.parametrize("name", PATTERNS)
 def test_3d_nine_patterns_acceptance(name):
     # issue 4: noise 1 % of torso (3D RMS), random orientation, millimetres;
