@@ -77,6 +77,8 @@ def _prepare(traj, *, joints=None, period_s=None, opts=None, pad=False):
     if pad:
         data, _, _, _ = F._pad_data(data, theta)
         theta = F._pad_theta(theta, data)
+    else:
+        data["jsel"] = F._observed_joints(data["w"])  # as _pad_data does
     n_data = int(np.sum(data["w"])) * 3
     prior = F._prior(theta, opts.prior_weight, n_data)
     return F._to_jnp(theta), F._to_jnp(data), prior

@@ -251,7 +251,11 @@ def _world3(z, R_align):
     Xo = X + osc[None, :]
     M = _mm(_mm(R_align, _tilt(z[35], z[36])), _rot_about_y(z[34]))
     W = jnp.sum(M[None] * (L * Xo)[:, None, :], -1)  # (13, 3) before path
-    Jw_local = jnp.einsum("ij,njk->nik", M, Jl) * L  # (13, 3, 30)
+    # M @ Jl as three broadcast terms: XLA fuses them (a batched 3x3 dot does not)
+    Jw_local = (M[None, :, 0, None] * Jl[:, 0:1] + M[None, :, 1, None] * Jl[:, 1:2]) + M[
+        None, :, 2, None
+    ] * Jl[:, 2:3]
+    Jw_local = Jw_local * L  # (13, 3, 30)
     J_osc = jnp.broadcast_to((M * L)[None], (13, 3, 3))
     J_L = jnp.sum(M[None] * Xo[:, None, :], -1)[..., None]
     w_head = _mv(_mm(R_align, _tilt(z[35], z[36])), jnp.array([0.0, 1.0, 0.0]))
@@ -582,15 +586,18 @@ def _normal_equations(theta, data, prior, delta):
     r = ((y - data["obs"]) * wt).reshape(-1)
     rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
     robust = delta > 0
-    n = Z.shape[0]
-    row = jnp.broadcast_to(wt, y.shape).reshape(n, -1)
-    row = jnp.where(robust, row * slope.reshape(n, -1), row)
+    n, nz = Z.shape
+    row = jnp.broadcast_to(wt, y.shape)
+    row = jnp.where(robust, row * slope.reshape(y.shape), row)
     r = jnp.where(robust, rr, r)
-    Jz = Jz.reshape(n, -1, Z.shape[1])
-    J_phi = jnp.einsum("trk,tk->tr", Jz, _dz_dphi(theta, data, Z.shape[1]))
-    Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row[..., None]  # (T, R, nz + 1)
+    rj = r.reshape(y.shape)
+    if "jsel" in data:  # only the joints that have data anywhere (static count)
+        Jz, row, rj = (jnp.take(a, data["jsel"], axis=1) for a in (Jz, row, rj))
+    Jz = Jz.reshape(n, -1, nz)
+    J_phi = jnp.einsum("trk,tk->tr", Jz, _dz_dphi(theta, data, nz))
+    Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row.reshape(n, -1, 1)  # (T, R, nz+1)
     Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
-    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    gz = jnp.einsum("trk,tr->tk", Jx, rj.reshape(n, -1))
     groups, pos = _param_groups(theta, data)
     Hg, gg = _grouped_normal_matrix(groups, Mz, gz)
     H_data, g = Hg[pos][:, pos], gg[pos]
@@ -652,6 +659,61 @@ def _normal_equations_dense(theta, data, prior, delta):
     return r, cost, g, H, H_data
 
 
+def _lm_state0(x0, n_d):
+    """Levenberg-Marquardt state before the first (zero) step at ``x0``."""
+    p = x0.shape[0]
+    zeros_pp = jnp.zeros((p, p), x0.dtype)
+    return (
+        x0,
+        jnp.zeros(n_d, x0.dtype),
+        jnp.zeros(p, x0.dtype),
+        zeros_pp,
+        zeros_pp,
+        jnp.asarray(jnp.inf, x0.dtype),
+        jnp.asarray(1e-3, x0.dtype),
+        jnp.asarray(2.0, x0.dtype),
+        jnp.asarray(0),
+        jnp.asarray(False),
+    )
+
+
+def _lm_iter(s, ne, rtol, atol):
+    """One Levenberg-Marquardt iteration (Nielsen's damping update) on the state ``s``;
+    ``ne(x)`` returns :func:`_normal_equations` at the flat point ``x``."""
+    x, r, g, H, Hd, cost, lam, nu, it, _ = s
+    d = jnp.maximum(jnp.diag(H), 1e-12 * jnp.max(jnp.diag(H)) + 1e-300)
+    L = jnp.linalg.cholesky(H + lam * jnp.diag(d))
+    step = -jax.scipy.linalg.cho_solve((L, True), g)
+    step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
+    x_new = x + step
+    r_new, cost_new, g_new, H_new, Hd_new = ne(x_new)
+    pred = -(2.0 * step @ g + step @ (H @ step))
+    rho = (cost - cost_new) / jnp.maximum(pred, 1e-300)
+    ok = jnp.isfinite(cost_new) & (cost_new < cost)
+    lam_new = jnp.where(ok, lam * jnp.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), lam * nu)
+    nu_new = jnp.where(ok, 2.0, 2.0 * nu)
+    small_step = jnp.linalg.norm(step) <= rtol * (jnp.linalg.norm(x) + rtol)
+    small_gain = ok & ((cost - cost_new) <= atol * jnp.maximum(cost, 1e-300))
+    done = (it > 0) & (small_step | small_gain | (lam_new > 1e16))
+    lam_new = jnp.where(it == 0, lam, lam_new)
+
+    def pick(a, b):
+        return jnp.where(ok, a, b)
+
+    return (
+        pick(x_new, x),
+        pick(r_new, r),
+        pick(g_new, g),
+        pick(H_new, H),
+        pick(Hd_new, Hd),
+        pick(cost_new, cost),
+        lam_new,
+        nu_new,
+        it + 1,
+        done,
+    )
+
+
 @eqx.filter_jit
 def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
     """Levenberg-Marquardt (Nielsen's damping update) on the analytic normal equations,
@@ -664,67 +726,87 @@ def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
     when ``delta > 0`` (see :func:`_unrobust`).
     """
     x0, unravel = ravel_pytree(theta0)
-    p = x0.size
-    n_d = data["obs"].size
 
     def ne(x):
         return _normal_equations(unravel(x), data, prior, delta)
 
-    zeros_pp = jnp.zeros((p, p))
-    state = (
-        x0,
-        jnp.zeros(n_d),
-        jnp.zeros(p),
-        zeros_pp,
-        zeros_pp,
-        jnp.asarray(jnp.inf),
-        jnp.asarray(1e-3),
-        jnp.asarray(2.0),
-        0,
-        False,
-    )
-
     def cond(s):
         return (s[8] < max_steps) & (~s[9])
 
-    def body(s):
-        x, r, g, H, Hd, cost, lam, nu, it, _ = s
-        d = jnp.maximum(jnp.diag(H), 1e-12 * jnp.max(jnp.diag(H)) + 1e-300)
-        L = jnp.linalg.cholesky(H + lam * jnp.diag(d))
-        step = -jax.scipy.linalg.cho_solve((L, True), g)
-        step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
-        x_new = x + step
-        r_new, cost_new, g_new, H_new, Hd_new = ne(x_new)
-        pred = -(2.0 * step @ g + step @ (H @ step))
-        rho = (cost - cost_new) / jnp.maximum(pred, 1e-300)
-        ok = jnp.isfinite(cost_new) & (cost_new < cost)
-        lam_new = jnp.where(
-            ok, lam * jnp.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), lam * nu
-        )
-        nu_new = jnp.where(ok, 2.0, 2.0 * nu)
-        small_step = jnp.linalg.norm(step) <= rtol * (jnp.linalg.norm(x) + rtol)
-        small_gain = ok & ((cost - cost_new) <= atol * jnp.maximum(cost, 1e-300))
-        done = (it > 0) & (small_step | small_gain | (lam_new > 1e16))
-        lam_new = jnp.where(it == 0, lam, lam_new)
+    s = jax.lax.while_loop(
+        cond, lambda s: _lm_iter(s, ne, rtol, atol), _lm_state0(x0, data["obs"].size)
+    )
+    return unravel(s[0]), s[8] - 1, s[9], s[1], s[4]
 
-        def pick(a, b):
-            return jnp.where(ok, a, b)
 
-        return (
-            pick(x_new, x),
-            pick(r_new, r),
-            pick(g_new, g),
-            pick(H_new, H),
-            pick(Hd_new, Hd),
-            pick(cost_new, cost),
-            lam_new,
-            nu_new,
-            it + 1,
-            done,
+@eqx.filter_jit
+def _lm_many(theta0, data, prior, delta, max_steps, rtol, atol, lanes: int = 8):
+    """Many independent fits of one shape (leading axis ``N`` on every leaf of
+    ``theta0``, ``data`` and ``prior``) by :func:`_lm` on ``lanes`` vmapped lanes that
+    are refilled from the queue as soon as their fit ends.
+
+    A ``vmap`` of a whole fit runs until its slowest member converges (median 8 steps,
+    the slowest 30 in ``benchmarks/fit.py``; see also ``shared/anchors/fit_bench.out``),
+    while a sequential ``lax.map`` pays XLA's per-operation cost once per fit.  Here
+    every iteration advances all lanes by one LM step; a lane whose fit has converged
+    (or hit ``max_steps``) writes its result and loads the next problem, so lanes idle
+    only at the very end of the queue.  Returns ``(theta (N, ...), steps (N,),
+    converged (N,), cost (N,))``.
+    """
+    x0s = jax.vmap(lambda th: ravel_pytree(th)[0])(theta0)
+    _, unravel = ravel_pytree(jax.tree.map(lambda a: a[0], theta0))
+    n, p = x0s.shape
+    n_d = data["obs"][0].size
+    lanes = min(int(lanes), n)
+
+    def take(tree, idx):
+        return jax.tree.map(lambda a: a[idx], tree)
+
+    def where(mask, a, b):
+        return jax.tree.map(
+            lambda u, v: jnp.where(mask.reshape(mask.shape + (1,) * (u.ndim - 1)), u, v), a, b
         )
 
-    x, r, g, H, Hd, cost, lam, nu, it, done = jax.lax.while_loop(cond, body, state)
-    return unravel(x), it - 1, done, r, Hd
+    idx0 = jnp.arange(lanes)
+    S = jax.vmap(lambda x: _lm_state0(x, n_d))(x0s[idx0])
+    carry = (
+        S,
+        idx0,
+        take(data, idx0),
+        take(prior, idx0),
+        jnp.ones(lanes, bool),
+        jnp.asarray(lanes),
+        jnp.zeros((n, p), x0s.dtype),
+        jnp.zeros(n, jnp.int32),
+        jnp.zeros(n, bool),
+        jnp.full(n, jnp.inf, x0s.dtype),
+    )
+
+    def step_one(s, d, pr):
+        return _lm_iter(s, lambda x: _normal_equations(unravel(x), d, pr, delta), rtol, atol)
+
+    def body(c):
+        S, idx, d, pr, active, nxt, out_x, out_it, out_ok, out_cost = c
+        S = jax.vmap(step_one)(S, d, pr)
+        it, conv = S[8], S[9]
+        fin = active & (conv | (it >= max_steps))
+        w = jnp.where(fin, idx, n)  # out of range: dropped
+        out_x = out_x.at[w].set(S[0], mode="drop")
+        out_it = out_it.at[w].set((it - 1).astype(jnp.int32), mode="drop")
+        out_ok = out_ok.at[w].set(conv, mode="drop")
+        out_cost = out_cost.at[w].set(S[5], mode="drop")
+        new = nxt + jnp.cumsum(fin) - 1
+        load = fin & (new < n)
+        gi = jnp.clip(new, 0, n - 1)
+        S = where(load, jax.vmap(lambda x: _lm_state0(x, n_d))(x0s[gi]), S)
+        d = where(load, take(data, gi), d)
+        pr = where(load, take(prior, gi), pr)
+        idx = jnp.where(load, new, idx)
+        active = (active & ~fin) | load
+        return S, idx, d, pr, active, nxt + jnp.sum(fin), out_x, out_it, out_ok, out_cost
+
+    c = jax.lax.while_loop(lambda c: jnp.any(c[4]), body, carry)
+    return jax.vmap(unravel)(c[6]), c[7], c[8], c[9]
 
 
 @eqx.filter_jit
@@ -873,7 +955,11 @@ def _base_theta(period, phase, L0, s0, h0, seg0, n_harm):
 
 
 def _to_jnp(tree):
-    return jax.tree.map(lambda x: jnp.asarray(x, dtype=float), tree)
+    def conv(x):
+        x = np.asarray(x)
+        return jnp.asarray(x) if x.dtype.kind in "iu" else jnp.asarray(x, dtype=float)
+
+    return jax.tree.map(conv, tree)
 
 
 def _measured_proportions(p, L0):
@@ -1175,6 +1261,12 @@ def _setup_2d(traj, joints, period_s, opts, azimuth_hint=None):
     return theta, data, notes, {"moving_x": moving_x, "fwd_sign": fwd_sign, "L0": L0}
 
 
+def _observed_joints(w) -> np.ndarray:
+    """Indices of the joints with data in any frame: the normal equations skip the
+    others' rows (their count fixes the compiled shape, their identity does not)."""
+    return np.flatnonzero(np.asarray(w).sum(0) > 0).astype(np.int32)
+
+
 def _pad_data(data, theta):
     """Pad frames to a bucket size (zero weight) and the spline basis to a multiple of 4,
     so that recordings of similar length share one compiled solver."""
@@ -1183,6 +1275,7 @@ def _pad_data(data, theta):
     K = data["B"].shape[1]
     Kb = int(math.ceil(K / 8) * 8)
     out = dict(data)
+    out["jsel"] = _observed_joints(data["w"])
     if Tb > T:
         pad = Tb - T
         out["obs"] = np.concatenate([data["obs"], np.zeros((pad,) + data["obs"].shape[1:])])

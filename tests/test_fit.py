@@ -98,8 +98,10 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
     theta["osc"] = rng.normal(size=(3, 4)) * 0.05
     theta["rot_h"] = np.asarray(theta["rot_h"]) + rng.normal(size=3)
     data["w"] = data["w"] * (rng.uniform(size=data["w"].shape) > 0.2)  # missing values
+    data["w"][:, [0, 6]] = 0.0  # head and left wrist never seen: their rows are skipped
     data, theta, *_ = F._pad_data(data, theta)
     theta = F._pad_theta(theta, data)
+    assert list(data["jsel"]) == [1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12]
     jd, th = F._to_jnp(data), F._to_jnp(theta)
     prior = F._prior(theta, 1.0, int(np.sum(data["w"])) * dim)
     a = jax.jit(F._normal_equations)(th, jd, prior, jnp.asarray(delta))
