@@ -37,15 +37,36 @@ import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 
-import jax
-import jax.numpy as jnp
-import numpy as np
-from jax.flatten_util import ravel_pytree
-from scipy.optimize import least_squares
 
-import gaitfit.fit as F
-from gaitfit.model import synthesize
-from gaitfit.patterns import PATTERNS, pattern
+def _pin(core=None):
+    """Pin this process to one core (before jax starts its threads).
+
+    On a shared 2-core machine XLA's CPU threads stall each other when another process
+    holds a core (single warm fits measured 10 ms pinned and 18 ms - 1.9 s unpinned in
+    the same minute), so every solver here runs on one core; scipy's MINPACK LM is
+    single-threaded anyway.  ``--no-pin`` turns this off."""
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    cpus = sorted(os.sched_getaffinity(0))
+    c = cpus[-1] if core is None else cpus[core % len(cpus)]
+    os.sched_setaffinity(0, {c})
+    return c
+
+
+if __name__ == "__main__" and "--no-pin" not in sys.argv:
+    _PINNED = _pin()
+else:
+    _PINNED = None
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+from jax.flatten_util import ravel_pytree  # noqa: E402
+from scipy.optimize import least_squares  # noqa: E402
+
+import gaitfit.fit as F  # noqa: E402
+from gaitfit.model import synthesize  # noqa: E402
+from gaitfit.patterns import PATTERNS, pattern  # noqa: E402
 
 warnings.simplefilter("ignore")
 
@@ -242,7 +263,56 @@ def _lm1(th, jd, pr):
     return F._lm(th, jd, pr, *_lm_args())
 
 
-def batch(n, chunks, laxmap_chunks, threads, seq_n, reps):
+def _core_worker(core, n, seed, barrier, queue):
+    """One of the 2-core batch workers: pinned to ``core``, fits ``n`` trials with a
+    compiled ``lax.map`` (compiled and run once before the timed run, which starts on
+    the barrier so that both workers' timed runs overlap)."""
+    _pin(core)
+    jax.config.update("jax_enable_x64", True)
+    TH, JD, PR, truth = _trials(n, seed=seed)
+    fn = jax.jit(lambda th, jd, pr: jax.lax.map(lambda a: _lm1(*a)[:3], (th, jd, pr)))
+    t0 = time.perf_counter()
+    jax.block_until_ready(fn(TH, JD, PR))
+    first = time.perf_counter() - t0
+    barrier.wait()
+    t0 = time.perf_counter()
+    res = jax.block_until_ready(fn(TH, JD, PR))
+    t = time.perf_counter() - t0
+    conv = int(np.asarray(res[2]).sum())
+    queue.put({"core": core, "n": n, "warm_s": t, "first_s": first, "converged": conv})
+
+
+def batch_two_cores(n):
+    """``n`` trials split over two processes, each pinned to its own core."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    barrier, queue = ctx.Barrier(2), ctx.Queue()
+    half = [n // 2, n - n // 2]
+    procs = [
+        ctx.Process(target=_core_worker, args=(c, half[c], 11 + c, barrier, queue)) for c in (0, 1)
+    ]
+    for p in procs:
+        p.start()
+    outs = [queue.get(timeout=1800) for _ in procs]
+    for p in procs:
+        p.join()
+    wall = max(o["warm_s"] for o in outs)
+    v = {
+        "fits_per_s": n / wall,
+        "wall_s": wall,
+        "compile_s": max(o["first_s"] - o["warm_s"] for o in outs),
+        "converged": sum(o["converged"] for o in outs),
+        "workers": outs,
+    }
+    _log(
+        f"  {'2 cores: 2 pinned processes':28s} {v['fits_per_s']:8.1f} fits/s  wall "
+        f"{wall:7.2f} s  compile {v['compile_s']:6.1f} s  converged {v['converged']}/{n}"
+    )
+    return v
+
+
+def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=True):
     t0 = time.perf_counter()
     TH, JD, PR, truth = _trials(n)
     _log(f"batch: built {n} trials in {time.perf_counter() - t0:.1f} s")
@@ -337,6 +407,18 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps):
         t, res = _best(lambda lm_map=lm_map: jax.block_until_ready(lm_map(TH, JD, PR)), 1)
         summarise(f"lax.map batch_size={bs}", t, max(first - t, 0.0), res, {"chunk": c})
 
+    # vmapped lanes refilled from the queue as fits end (gaitfit.fit._lm_many)
+    for L in lanes:
+
+        def run_l(L=L):
+            return jax.block_until_ready(F._lm_many(TH, JD, PR, *_lm_args(), lanes=L))
+
+        t0 = time.perf_counter()
+        run_l()
+        first = time.perf_counter() - t0
+        t, res = _best(run_l, reps)
+        summarise(f"lane refill, {L} lanes", t, max(first - t, 0.0), res, {"lanes": L})
+
     # sequential Python loop of single jitted fits (no vmap)
     if seq_n:
         k = min(seq_n, n)
@@ -359,6 +441,12 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps):
         summarise("sequential single fits", t, max(first - t / k, 0.0), stacked, {"n_timed": k})
 
     best = max(out["variants"].items(), key=lambda kv: kv[1]["fits_per_s"])
+    out["best_variant_one_core"] = best[0]
+    out["one_core_fits_per_s"] = best[1]["fits_per_s"]
+    two = batch_two_cores(n) if two_cores else None
+    if two is not None:
+        out["variants"]["2 cores: lax.map in 2 pinned processes"] = two
+        best = ("2 cores: lax.map in 2 pinned processes", two)
     out["best_variant"] = best[0]
     out["batch_fits_per_s"] = best[1]["fits_per_s"]
     out["chunk"] = best[1].get("chunk")
@@ -381,11 +469,15 @@ def main(argv=None):
     )
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--padded", action="store_true", help="also time the padded problem")
+    ap.add_argument("--lanes", default=None, help="comma-separated lane counts of _lm_many")
+    ap.add_argument("--no-pin", action="store_true", help="do not pin to one core")
+    ap.add_argument("--one-core", action="store_true", help="skip the 2-process batch run")
     a = ap.parse_args(argv)
     q = a.quick
     cycles, fps = (2.0, 30.0) if q else (4.0, 60.0)
     n = a.batch or (200 if q else 1000)
-    chunks = [int(c) for c in (a.chunks or ("16" if q else "8,16,32,64")).split(",") if c]
+    chunks = [int(c) for c in (a.chunks or ("" if q else "8,16,64")).split(",") if c]
+    lanes = [int(c) for c in (a.lanes or ("8" if q else "4,8,16")).split(",") if c]
     lax_chunks = [int(c) for c in (a.laxmap or ("1" if q else "1,16")).split(",") if c]
     repeats = a.repeats or (5 if q else 7)
     from importlib.metadata import version
@@ -405,6 +497,7 @@ def main(argv=None):
         "devices": [str(d) for d in jax.devices()],
         "mode": "quick" if q else "full",
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "pinned_core": _PINNED,
     }
     _log("versions:", {k: info[k] for k in ("jax", "jaxlib", "optimistix", "scipy", "cpu_count")})
     t_all = time.perf_counter()
@@ -434,7 +527,9 @@ def main(argv=None):
     if "warm_fit_padded_s" in s:
         _log(f"padded problem as fit() runs it {s['padded_shape']}: {s['warm_fit_padded_s']:.4f} s")
     _log(f"\nbatch of {n} one-cycle torso-only fits:")
-    b = batch(n, chunks, lax_chunks, a.threads, 20 if q else 50, 1 if q else 2)
+    b = batch(
+        n, chunks, lax_chunks, a.threads, 20 if q else 50, 1 if q else 2, lanes, not a.one_core
+    )
     targets = {
         "speedup_vs_scipy_fd": {"target": 30.0, "value": s["speedup_vs_scipy_fd"]},
         "speedup_vs_scipy_jax": {"target": 5.0, "value": s["speedup_vs_scipy_jax"]},

@@ -12,6 +12,7 @@ CPU, so this module writes the Jacobian down: for a joint ``p`` carried by a rot
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 
 from .model import _limb_rotation, _mm, _mv, _rx, torso_rotation
 
@@ -20,9 +21,9 @@ __all__ = ["local_joints_and_jacobian", "NZ_LOCAL"]
 #: number of per-frame local quantities: 6 torso angles, 16 limb angles, s, h,
 #: 4 segment lengths, 2 head offsets.
 NZ_LOCAL = 30
-_EX = jnp.array([1.0, 0.0, 0.0])
-_EY = jnp.array([0.0, 1.0, 0.0])
-_EZ = jnp.array([0.0, 0.0, 1.0])
+_EX = np.array([1.0, 0.0, 0.0])  # numpy constants: nothing compiles at import
+_EY = np.array([0.0, 1.0, 0.0])
+_EZ = np.array([0.0, 0.0, 1.0])
 
 
 def _ry(a):

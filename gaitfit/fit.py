@@ -164,19 +164,20 @@ def _tilt(ax, az):
 # ---------------------------------------------------------------------------------------
 # the forward model of the fit (pure JAX)
 def _walker(theta) -> WalkerParams:
+    """The fitted walker (concrete values: numpy, no kernels to compile)."""
     return WalkerParams(
-        shoulder_width=jnp.exp(theta["log_s"]),
-        hip_width=jnp.exp(theta["log_h"]),
+        shoulder_width=np.exp(theta["log_s"]),
+        hip_width=np.exp(theta["log_h"]),
         shoulder_rotation_deg=theta["rot_s"],
         hip_rotation_deg=theta["rot_h"],
         step=1.2,
-        period_s=jnp.exp(theta["log_T"]),
+        period_s=np.exp(theta["log_T"]),
         phase=theta["phase"],
         bounce=0.0,
         limb_deg=theta["limb"],
-        segment_lengths=jnp.exp(theta["log_seg"]),
+        segment_lengths=np.exp(theta["log_seg"]),
         head_offset=theta["head"],
-        torso_length=jnp.exp(theta["log_L"]),
+        torso_length=np.exp(theta["log_L"]),
     )
 
 
@@ -839,9 +840,9 @@ def _solve(theta0, data, prior, delta, max_steps, rtol, atol, solver="lm"):
         data,
         prior,
         delta,
-        jnp.asarray(max_steps),
-        jnp.asarray(rtol, dtype=float),
-        jnp.asarray(atol, dtype=float),
+        np.asarray(max_steps),
+        np.asarray(rtol, dtype=float),
+        np.asarray(atol, dtype=float),
     )
 
 
@@ -957,7 +958,8 @@ def _base_theta(period, phase, L0, s0, h0, seg0, n_harm):
 def _to_jnp(tree):
     def conv(x):
         x = np.asarray(x)
-        return jnp.asarray(x) if x.dtype.kind in "iu" else jnp.asarray(x, dtype=float)
+        # device_put compiles nothing (jnp.asarray compiles a kernel per shape)
+        return jax.device_put(x if x.dtype.kind in "iu" else x.astype(float))
 
     return jax.tree.map(conv, tree)
 
@@ -1298,11 +1300,11 @@ def _prior(theta, weight, n_data):
     limb_scale = np.ones_like(np.asarray(theta["limb"]))
     limb_scale[..., 3:] = 3.0  # higher harmonics held closer to Table 3
     return {
-        "w": jnp.asarray(weight * math.sqrt(max(n_data, 1) / 1000.0)),
-        "limb": jnp.asarray(theta["limb"]),
-        "limb_scale": jnp.asarray(limb_scale),
-        "log_seg": jnp.asarray(theta["log_seg"]),
-        "head": jnp.asarray(theta["head"]),
+        "w": np.asarray(weight * math.sqrt(max(n_data, 1) / 1000.0)),
+        "limb": np.asarray(theta["limb"], dtype=float),
+        "limb_scale": np.asarray(limb_scale, dtype=float),
+        "log_seg": np.asarray(theta["log_seg"], dtype=float),
+        "head": np.asarray(theta["head"], dtype=float),
     }
 
 
@@ -1381,8 +1383,7 @@ def _index_entry(value, stderr, *, null=False):
 
 def _uncertainty(th, jd, Hd, r, T_real, dim):
     """Covariance of the flat parameters from the data-only Gauss-Newton matrix."""
-    flat, _ = ravel_pytree(th)
-    flat = np.asarray(flat)
+    flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
     Hd = np.asarray(Hd)
     w = np.repeat(np.asarray(jd["w"]).reshape(-1), dim) > 0
     rv = r[w]
@@ -1416,15 +1417,15 @@ def _uncertainty(th, jd, Hd, r, T_real, dim):
 def _derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
     """Derived indices and their gradients w.r.t. the flat parameter vector (delta
     method).  Gradients are analytic: the indices depend on a handful of leaves."""
-    _, unravel = ravel_pytree(th)
-    offsets = {}
-    probe = np.arange(flat_size, dtype=float)
-    tree = unravel(jnp.asarray(probe))
-    for k, v in tree.items():
-        offsets[k] = np.asarray(v).astype(int).reshape(-1)
+    offsets, o = {}, 0  # ravel_pytree order: sorted keys, each leaf raveled
+    for k in sorted(th):
+        n = int(np.size(th[k]))
+        offsets[k] = np.arange(o, o + n)
+        o += n
+    assert o == flat_size
     ls, lh, lT = (float(np.asarray(th[k])) for k in ("log_s", "log_h", "log_T"))
     s, h, T = math.exp(ls), math.exp(lh), math.exp(lT)
-    a, b = float(th["rot_s"][1]), float(th["rot_h"][1])
+    a, b = float(np.asarray(th["rot_s"])[1]), float(np.asarray(th["rot_h"])[1])
     rs, rh = np.asarray(th["rot_s"], float), np.asarray(th["rot_h"], float)
     vals = {
         "cm": s / (s + h),
@@ -1447,6 +1448,14 @@ def _derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
         G[4 + k, offsets["rot_s"][k]] = np.sign(rs[k]) if k < 2 else 1.0
         G[7 + k, offsets["rot_h"][k]] = np.sign(rh[k]) if k < 2 else 1.0
     return vals, G
+
+
+@eqx.filter_jit
+def _side_cycle(wp):
+    """The walker's joints over one cycle (120 phases), body axes: one compiled call
+    (op-by-op evaluation compiled ~100 small kernels on every cold start)."""
+    phis = jnp.linspace(0.0, 1.0, 120, endpoint=False)
+    return jax.vmap(lambda ph: body_joints(wp, ph))(phis)
 
 
 def fit(
@@ -1607,7 +1616,8 @@ def fit(
     # the fitted walker keeps the signed amplitudes (a negative yaw is a reversed phase
     # relation); tree_at skips WalkerParams' user-facing ">= 0" check
     keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
-    safe = {**keep, "rot_s": jnp.abs(keep["rot_s"]), "rot_h": jnp.abs(keep["rot_h"])}
+    keep = {k: np.asarray(v) for k, v in keep.items()}
+    safe = {**keep, "rot_s": np.abs(keep["rot_s"]), "rot_h": np.abs(keep["rot_h"])}
     wp = eqx.tree_at(
         lambda w: (w.shoulder_rotation_deg, w.hip_rotation_deg),
         _walker(safe),
@@ -1615,9 +1625,7 @@ def fit(
     )
     try:
         # Cutting's index of the fitted walker, seen from the side over one cycle
-        # (evaluated eagerly: no extra compilation)
-        phis = jnp.linspace(0.0, 1.0, 120, endpoint=False)
-        side = np.asarray(jax.vmap(lambda ph: body_joints(wp, ph))(phis))
+        side = np.asarray(_side_cycle(wp))
         cutting = float(cutting_torsion_index(side, up=1, forward=[1.0, 0.0, 0.0]))
     except GaitfitError:
         cutting = None

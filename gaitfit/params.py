@@ -201,8 +201,9 @@ class WalkerParams(eqx.Module):
         leaves = [getattr(self, n) for n in (*shapes, "limb_deg")]
         if not all(_is_concrete(v) for v in leaves):
             return  # value checks only on concrete values (not inside jit/grad)
+        # concrete values are checked with numpy (eager jnp ops each compile a kernel)
         for name in (*shapes, "limb_deg"):
-            if not bool(jnp.all(jnp.isfinite(getattr(self, name)))):
+            if not np.all(np.isfinite(np.asarray(getattr(self, name)))):
                 raise GaitfitError(f"WalkerParams.{name} must be finite")
         for name in ("shoulder_width", "hip_width", "period_s", "torso_length"):
             if not float(getattr(self, name)) > 0:
@@ -211,10 +212,10 @@ class WalkerParams(eqx.Module):
                 )
         if float(self.step) < 0 or float(self.bounce) < 0:
             raise GaitfitError("WalkerParams.step and bounce must be >= 0")
-        if not bool(jnp.all(self.segment_lengths > 0)):
+        if not np.all(np.asarray(self.segment_lengths) > 0):
             raise GaitfitError("WalkerParams.segment_lengths must all be > 0")
-        if not bool(jnp.all(self.shoulder_rotation_deg[:2] >= 0)) or not bool(
-            jnp.all(self.hip_rotation_deg[:2] >= 0)
+        if not np.all(np.asarray(self.shoulder_rotation_deg)[:2] >= 0) or not np.all(
+            np.asarray(self.hip_rotation_deg)[:2] >= 0
         ):
             raise GaitfitError(
                 "rotation amplitudes about x and y must be >= 0 (signs are set by the phase "

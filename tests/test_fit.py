@@ -106,7 +106,7 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
     prior = F._prior(theta, 1.0, int(np.sum(data["w"])) * dim)
     a = jax.jit(F._normal_equations)(th, jd, prior, jnp.asarray(delta))
     b = jax.jit(F._normal_equations_dense)(th, jd, prior, jnp.asarray(delta))
-    for x, y, name in zip(a, b, ("r", "cost", "g", "H", "H_data")):
+    for x, y, name in zip(a, b, ("r", "cost", "g", "H", "H_data"), strict=True):
         x, y = np.asarray(x), np.asarray(y)
         np.testing.assert_allclose(
             x, y, rtol=0, atol=1e-12 * max(np.abs(y).max(), 1.0), err_msg=name
@@ -316,3 +316,36 @@ def test_optimistix_solver_agrees():
     b = F.fit(obs, options=F.FitOptions(solver="optimistix", max_steps=300))
     for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
         assert a.indices[k]["value"] == pytest.approx(b.indices[k]["value"], rel=2e-3)
+
+
+def test_lane_refilled_batch_matches_single_fits():
+    # _lm_many: 7 torso-only problems on 3 lanes refilled from the queue give the same
+    # fits (steps, convergence, parameters) as _lm one at a time
+    rng = np.random.default_rng(5)
+    torso = ("r_shoulder", "l_shoulder", "r_hip", "l_hip")
+    opts = F.FitOptions(n_harmonics=1)
+    probs = []
+    for i, name in enumerate(PATTERNS[:7]):
+        p = pattern(name, torso_length=500.0)
+        tr = _observe3d(p, fps=30, cycles=1.0, noise_mm=5.0, seed=100 + i)
+        tr = tr.with_positions(np.asarray(tr.positions)[:36])
+        th, data, *_ = F._setup_3d(
+            tr, torso, float(p.period_s) * (1 + 0.05 * rng.normal()), None, opts
+        )
+        data["jsel"] = F._observed_joints(data["w"])
+        prior = F._prior(th, opts.prior_weight, int(np.sum(data["w"])) * 3)
+        probs.append((F._to_jnp(th), F._to_jnp(data), prior))
+    stack = jax.tree.map(lambda *a: jnp.stack(a), *probs)
+    args = (jnp.asarray(0.0), jnp.asarray(200), jnp.asarray(1e-8), jnp.asarray(1e-8))
+    th_b, steps_b, ok_b, cost_b = F._lm_many(*stack, *args, lanes=3)
+    assert bool(np.all(np.asarray(ok_b)))
+    for i, pr in enumerate(probs):
+        th1, steps1, ok1, *_ = F._lm(*pr, *args)
+        assert int(steps_b[i]) == int(steps1)
+        x1 = np.asarray(ravel_pytree(th1)[0])
+        xb = np.asarray(ravel_pytree(jax.tree.map(lambda a, i=i: a[i], th_b))[0])
+        np.testing.assert_allclose(xb, x1, rtol=0, atol=1e-9 * max(1.0, np.abs(x1).max()))
+    # and the fits found the walkers: Cm within 0.02 from one noisy cycle of 4 markers
+    s, h = np.exp(np.asarray(th_b["log_s"])), np.exp(np.asarray(th_b["log_h"]))
+    truth = [float(pattern(n).cm) for n in PATTERNS[:7]]
+    assert np.max(np.abs(s / (s + h) - truth)) < 0.02
