@@ -17,9 +17,14 @@ rotations, Table 3 limbs) placed in the data's frame:
 Unknowns: widths (log), rotation amplitudes (x, y, z for shoulders and hips, signed),
 period (log), phase, the limb Fourier coefficients, segment lengths (log), head offset,
 torso length/scale (log), pose, path and heading.  Missing values (NaN) are masked.
-Solver: optimistix Levenberg-Marquardt on the whole parameter PyTree (measured against
-Gauss-Newton and dogleg in ``benchmarks/fit.py``), a pseudo-Huber robust loss after a
-first least-squares pass, and multi-start over the discrete ambiguities of 2D data.
+Solver: a jitted Levenberg-Marquardt (:func:`_lm`) on normal equations that are folded
+through the per-frame vector ``z`` (:func:`_normal_equations`); optimistix's
+Levenberg-Marquardt on the same residual is the alternative (``FitOptions(solver=
+"optimistix")``) and the cross-check.  Chosen by measurement (``benchmarks/fit.py``, same
+residual and start): ours ~28x faster than optimistix LM, ~49x scipy's LM with a
+finite-difference Jacobian, ~23x scipy with a jitted ``jacfwd`` Jacobian.  A pseudo-Huber
+robust loss after a first least-squares pass, and multi-start over the discrete
+ambiguities of 2D data.  Batches of same-shape fits: :func:`_lm_many`.
 
 Uncertainty: ``cov = s^2 (J^T J)^-1`` from the *data* rows only (the weak priors that
 steady the limb parameters are left out, so they never make an index look identified),
