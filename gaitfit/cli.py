@@ -393,6 +393,33 @@ _COMMANDS = {
 }
 
 
+def _fast_compile(args) -> None:
+    """LLVM at -O0 for a one-input ``analyze`` / ``roundtrip`` (before jax starts).
+
+    Measured on the 2-core machine (``benchmarks/cold_start.py``, same load): the cold
+    ``gaitfit analyze`` of a bundled CSV went from 15.7 s to 10.5 s, and compiling the
+    solver from 8.2 s to 4.3 s, while one warm fit went from 0.05 s to 0.11 s.  With one
+    input the compile is most of the time; several inputs (and ``gaitfit batch``) keep
+    XLA's default optimisation.  ``GAITFIT_FAST_COMPILE=0`` or an explicit
+    ``--xla_backend_optimization_level`` in ``XLA_FLAGS`` turns this off.
+    """
+    if os.environ.get("GAITFIT_FAST_COMPILE", "1") == "0":
+        return
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_backend_optimization_level" in flags:
+        return
+    try:  # too late once a backend exists (e.g. main() called in-process by tests)
+        from jax._src import xla_bridge
+
+        if xla_bridge._backends:
+            return
+    except Exception:  # pragma: no cover - private API moved: set the flag anyway
+        pass
+    one = (args.command == "analyze" and len(args.inputs) == 1) or args.command == "roundtrip"
+    if one:
+        os.environ["XLA_FLAGS"] = (flags + " --xla_backend_optimization_level=0").strip()
+
+
 def _enable_compilation_cache() -> None:
     """Persistent XLA compilation cache: the second run of a command compiles nothing."""
     import jax
@@ -417,6 +444,7 @@ def main(argv=None) -> int:
         if args.command is None:
             parser.print_help()
             return EXIT_BAD_INPUT
+        _fast_compile(args)
         _enable_compilation_cache()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", category=DeprecationWarning)
