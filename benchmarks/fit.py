@@ -47,12 +47,13 @@ def _pin(core=None):
     single-threaded anyway.  ``--no-pin`` turns this off."""
     if not hasattr(os, "sched_setaffinity"):
         return None
-    cpus = sorted(os.sched_getaffinity(0))
-    c = cpus[-1] if core is None else cpus[core % len(cpus)]
+    c = _ALL_CPUS[-1] if core is None else core
     os.sched_setaffinity(0, {c})
     return c
 
 
+# the cores this process may use, read before it pins itself (children inherit the pin)
+_ALL_CPUS = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else [0]
 if __name__ == "__main__" and "--no-pin" not in sys.argv:
     _PINNED = _pin()
 else:
@@ -289,8 +290,10 @@ def batch_two_cores(n):
     ctx = mp.get_context("spawn")
     barrier, queue = ctx.Barrier(2), ctx.Queue()
     half = [n // 2, n - n // 2]
+    cores = (_ALL_CPUS + _ALL_CPUS)[:2]  # the parent's cores before it pinned itself
     procs = [
-        ctx.Process(target=_core_worker, args=(c, half[c], 11 + c, barrier, queue)) for c in (0, 1)
+        ctx.Process(target=_core_worker, args=(cores[i], half[i], 11 + i, barrier, queue))
+        for i in (0, 1)
     ]
     for p in procs:
         p.start()
