@@ -613,13 +613,32 @@ def _normal_equations(theta, data, prior, delta):
 
 
 def _add_prior(theta, prior, H, g):
-    """Add the weak priors' Gauss-Newton terms.  Each prior residual involves exactly
-    one parameter (and each parameter at most one), so ``Jp^T Jp`` is diagonal."""
-    flat, unravel = ravel_pytree(theta)
-    pr = _prior_residuals(theta, prior)
-    Jp = jax.jacfwd(lambda x: _prior_residuals(unravel(x), prior))(flat)
-    H = H + jnp.diag(jnp.sum(Jp * Jp, 0))
-    return H, g + Jp.T @ pr, pr
+    """Add the weak priors' Gauss-Newton terms.  Each prior residual of
+    :func:`_prior_residuals` is ``c * (param - mean)`` for one parameter (and each
+    parameter has at most one), so ``Jp`` is the diagonal ``c``: written down per leaf
+    in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
+    w = prior["w"]
+    coef = {
+        "limb": w * prior["limb_scale"] / 30.0,
+        "log_seg": w * jnp.ones_like(theta["log_seg"]) / 0.3,
+        "head": w * jnp.ones_like(theta["head"]) / 0.3,
+        "osc": w * jnp.ones_like(theta["osc"]) / 0.3,
+        "tilt": w * jnp.ones_like(theta["tilt"]) / 0.5 if "tilt" in theta else None,
+    }
+    mean = {"limb": prior["limb"], "log_seg": prior["log_seg"], "head": prior["head"]}
+    c_all, r_all = [], []
+    for k in sorted(theta):
+        v = jnp.reshape(theta[k], -1)
+        if coef.get(k) is None:
+            c_all.append(jnp.zeros_like(v))
+            r_all.append(jnp.zeros_like(v))
+        else:
+            c = jnp.reshape(coef[k], -1)
+            m = jnp.reshape(mean[k], -1) if k in mean else 0.0
+            c_all.append(c)
+            r_all.append(c * (v - m))
+    c, pr = jnp.concatenate(c_all), jnp.concatenate(r_all)
+    return H + jnp.diag(c * c), g + c * pr, pr
 
 
 def _dz_dphi(theta, data, nz):
