@@ -419,13 +419,18 @@ def _predict_and_jac(theta, data):
     return y, J
 
 
+#: prior standard deviations (parameter units; scaled by ``prior["w"]``), shared by
+#: :func:`_prior_residuals` and :func:`_add_prior`
+_PRIOR_SD = {"limb": 30.0, "log_seg": 0.3, "head": 0.3, "osc": 0.3, "tilt": 0.5}
+
+
 def _prior_residuals(theta, prior):
-    w = prior["w"]
-    r_limb = (theta["limb"] - prior["limb"]) / 30.0 * prior["limb_scale"]
-    r_seg = (theta["log_seg"] - prior["log_seg"]) / 0.3
-    r_head = (theta["head"] - prior["head"]) / 0.3
-    r_osc = theta["osc"].reshape(-1) / 0.3
-    r_tilt = theta["tilt"] / 0.5 if "tilt" in theta else jnp.zeros(0)
+    w, sd = prior["w"], _PRIOR_SD
+    r_limb = (theta["limb"] - prior["limb"]) / sd["limb"] * prior["limb_scale"]
+    r_seg = (theta["log_seg"] - prior["log_seg"]) / sd["log_seg"]
+    r_head = (theta["head"] - prior["head"]) / sd["head"]
+    r_osc = theta["osc"].reshape(-1) / sd["osc"]
+    r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
     return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt])
 
 
@@ -617,14 +622,11 @@ def _add_prior(theta, prior, H, g):
     :func:`_prior_residuals` is ``c * (param - mean)`` for one parameter (and each
     parameter has at most one), so ``Jp`` is the diagonal ``c``: written down per leaf
     in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
-    w = prior["w"]
-    coef = {
-        "limb": w * prior["limb_scale"] / 30.0,
-        "log_seg": w * jnp.ones_like(theta["log_seg"]) / 0.3,
-        "head": w * jnp.ones_like(theta["head"]) / 0.3,
-        "osc": w * jnp.ones_like(theta["osc"]) / 0.3,
-        "tilt": w * jnp.ones_like(theta["tilt"]) / 0.5 if "tilt" in theta else None,
-    }
+    w, sd = prior["w"], _PRIOR_SD
+    coef = {"limb": w * prior["limb_scale"] / sd["limb"]}
+    for k in ("log_seg", "head", "osc", "tilt"):
+        if k in theta:
+            coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
     mean = {"limb": prior["limb"], "log_seg": prior["log_seg"], "head": prior["head"]}
     c_all, r_all = [], []
     for k in sorted(theta):
