@@ -1264,6 +1264,9 @@ def fit(
     jac = np.asarray(jac)
     dcov = jac @ cov @ jac.T
     se_all = np.sqrt(np.clip(np.diag(dcov), 0, None))
+    # an index resting on a parameter that no fitted datum depends on (the shoulder yaw
+    # when only the legs are fitted) keeps its start value: infinite stderr, not zero
+    se_all[np.any((jac != 0) & ~active[None, :], axis=1)] = np.inf
     names = ["cm", "torsion_ratio", "shoulder_hip_ratio", "period_s"]
     se = {n: float(se_all[i]) for i, n in enumerate(names)}
     se_rs = se_all[4:7]
@@ -1331,13 +1334,21 @@ def fit(
     if not ok:
         warn.append("the optimiser stopped before converging")
 
-    def rot_entry(v, s, null_y):
+    def rot_entry(v, s, null_axes):
         return {
-            ax: _index_entry(v[i], s[i], null=(null_y and ax == "y")) for i, ax in enumerate("xyz")
+            ax: _index_entry(v[i], s[i], null=ax in null_axes or not np.isfinite(s[i]))
+            for i, ax in enumerate("xyz")
         }
 
     yaw_s_null = se_rs[1] > max(2.0, abs(rs_y))
     yaw_h_null = se_rh[1] > max(2.0, abs(rh_y))
+    for part, s_ in (("shoulder", se_rs), ("hip", se_rh)):
+        blind = [a for a, v in zip("xyz", s_, strict=True) if not np.isfinite(v)]
+        if blind and not (part == "hip" and hip_msg):
+            warn.append(
+                f"{part} rotation about {', '.join(blind)} not identifiable (no fitted joint "
+                "depends on it); reported as null"
+            )
     # the fitted walker keeps the signed amplitudes (a negative yaw is a reversed phase
     # relation); tree_at skips WalkerParams' user-facing ">= 0" check
     keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
@@ -1363,11 +1374,11 @@ def fit(
         ),
         "period_s": _index_entry(vals["period_s"], se["period_s"]),
         "cutting_torsion_deg": _index_entry(cutting, None, null=cm_null and tr_null),
-        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, yaw_s_null),
-        "hip_rotation_deg": (
-            {ax: _index_entry(None, None) for ax in "xyz"}
-            if hip_msg
-            else rot_entry(vals["rot_h"], se_rh, yaw_h_null)
+        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, "y" if yaw_s_null else ""),
+        "hip_rotation_deg": rot_entry(
+            vals["rot_h"],
+            se_rh,
+            "xyz" if hip_msg else ("y" if yaw_h_null else ""),
         ),
     }
     extra = {"autocorr": rho, "sigma_torso": sigma, "scale": L, "start": k_best, **extra_se}
