@@ -26,7 +26,9 @@ steady the limb parameters are left out, so they never make an index look identi
 with ``s^2`` the residual variance inflated by the residuals' lag-1 autocorrelation (model
 misfit on real data is correlated in time); standard errors of Cm, torsion ratio and
 shoulder/hip ratio by the delta method.  An index whose standard error shows that the
-data cannot pin it down comes back ``None`` with a warning.
+data cannot pin it down comes back ``None`` with a warning; so does the constant hip
+pitch where it is near-degenerate with the body tilt and the residuals show systematic
+misfit (:func:`_hip_pitch_unidentified`).
 """
 
 from __future__ import annotations
@@ -415,7 +417,12 @@ def _prior_residuals(theta, prior):
     r_seg = (theta["log_seg"] - prior["log_seg"]) / 0.3
     r_head = (theta["head"] - prior["head"]) / 0.3
     r_osc = theta["osc"].reshape(-1) / 0.3
-    r_tilt = theta["tilt"] / 0.5 if "tilt" in theta else jnp.zeros(0)
+    # sd 3 rad, a regulariser only: the up is aligned with the nearest coordinate axis, so
+    # data in an arbitrary orientation need tilts of up to 55 deg, and the former 0.5 rad
+    # (which scales with the data, as every prior here) pulled them and, through the
+    # near-degenerate hip pitch (_hip_pitch_unidentified), biased the hip pitch of rotated
+    # synthetic walkers by 2-6 stderr
+    r_tilt = theta["tilt"] / 3.0 if "tilt" in theta else jnp.zeros(0)
     return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt])
 
 
@@ -1106,6 +1113,40 @@ def _unreliable_hips(obs, valid, L0):
     return None
 
 
+def _hip_pitch_unidentified(value, stderr, var, h_ii, rho, sigma):
+    """A warning when the fitted constant hip pitch (``rot_h[2]``) is not identified, else
+    ``None``.  ``var``: its variance; ``h_ii``: its diagonal of the data-only ``J^T J``.
+
+    To first order a constant pitch of the hip structure about Cm moves the joints as a
+    body tilt (``tilt`` turns the hip points about Cm; the path absorbs the shift) plus a
+    constant flexion of both thighs (fitted femur offsets) does: what tells them apart
+    are second-order terms, products of the pitch with the roll, yaw and limb angles (a
+    pitched hip structure rolls and yaws about tilted axes).  The variance inflation
+    ``vif = var * h_ii / (s^2 * inflation)`` (variance over the variance with every other
+    parameter held fixed) measures that: 4000-13000 in every 3D fit, synthetic or real,
+    against about 100 in 2D, where the image vertical fixes the tilt.  On data that follow
+    the model (white residuals) those terms suffice (the hip pitch of rotated synthetic
+    walkers is recovered with calibrated stderrs).  Where the residuals are strongly
+    correlated in time (the model does not follow the walker) they are driven by the
+    misfit instead: on CMU 35_01 the pelvis's obliquity runs about 45 deg off the model's
+    roll phase (as much in step with the yaw as with the roll), which the model cannot
+    follow, and the hip pitch went from -26.5 +- 8.4 to -0.7 +- 11.2 deg when the first
+    10 % of the frames were cut.
+    """
+    s2 = sigma**2 * (1 + rho) / (1 - rho)
+    vif = var * h_ii / s2 if s2 > 0 else 0.0
+    if vif > 1000.0 and rho > 0.5 and sigma > 1e-4:
+        return (
+            "hip pitch (the constant forward tilt of the hips) not identifiable from these "
+            f"data: its effect on the joints is matched by a body tilt with a thigh flexion "
+            f"but for second-order terms (variance inflation {vif:.0f}), which the "
+            f"time-correlated misfit (lag-1 r = {rho:.2f}) overwhelms; reported as null"
+        )
+    if not np.isfinite(stderr) or stderr > max(2.0, abs(value)):
+        return f"hip pitch not identifiable from these data (stderr {stderr:.3g} deg); reported as null"
+    return None
+
+
 def _index_entry(value, stderr, *, null=False):
     if null or value is None or not np.isfinite(value):
         return {"value": None, "stderr": None}
@@ -1349,6 +1390,19 @@ def fit(
                 f"{part} rotation about {', '.join(blind)} not identifiable (no fitted joint "
                 "depends on it); reported as null"
             )
+    i_hz = int(np.nonzero(jac[9])[0][0])
+    pitch_h_msg = None
+    if not hip_msg and np.isfinite(se_rh[2]):
+        pitch_h_msg = _hip_pitch_unidentified(
+            float(vals["rot_h"][2]),
+            float(se_rh[2]),
+            cov[i_hz, i_hz],
+            float(J[i_hz, i_hz]),
+            rho,
+            sigma,
+        )
+        if pitch_h_msg:
+            warn.append(pitch_h_msg)
     # the fitted walker keeps the signed amplitudes (a negative yaw is a reversed phase
     # relation); tree_at skips WalkerParams' user-facing ">= 0" check
     keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
@@ -1378,7 +1432,7 @@ def fit(
         "hip_rotation_deg": rot_entry(
             vals["rot_h"],
             se_rh,
-            "xyz" if hip_msg else ("y" if yaw_h_null else ""),
+            "xyz" if hip_msg else ("y" if yaw_h_null else "") + ("z" if pitch_h_msg else ""),
         ),
     }
     extra = {"autocorr": rho, "sigma_torso": sigma, "scale": L, "start": k_best, **extra_se}

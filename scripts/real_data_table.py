@@ -128,10 +128,10 @@ def _kinect_meta() -> dict:
 def _table(results: dict) -> list[str]:
     head = (
         "| file | frames (fitted) | fps | units | rms residual | period (s) | Cm | "
-        "shoulder/hip ratio | shoulder yaw (°) | hip yaw (°) | torsion ratio | "
+        "shoulder/hip ratio | shoulder yaw (°) | hip yaw (°) | hip pitch (°) | torsion ratio | "
         "Cutting torsion (°) | wall (s) |"
     )
-    lines = [head, "|" + "---|" * 13]
+    lines = [head, "|" + "---|" * 14]
     for rel in FILES:
         r = results[rel]
         f = r["fit"]
@@ -140,7 +140,8 @@ def _table(results: dict) -> list[str]:
             f"{r['file']['fps']:g} | {f['units']} | {f['rms_residual']:.3g} | "
             f"{_fmt(r['period_s'], 3)} | {_fmt(r['cm'], 3)} | "
             f"{_fmt(r['shoulder_hip_ratio'])} | {_fmt(r['shoulder_rotation_deg']['y'], 1)} | "
-            f"{_fmt(r['hip_rotation_deg']['y'], 1)} | {_fmt(r['torsion_ratio'])} | "
+            f"{_fmt(r['hip_rotation_deg']['y'], 1)} | {_fmt(r['hip_rotation_deg']['z'], 1)} | "
+            f"{_fmt(r['torsion_ratio'])} | "
             f"{_fmt(r['cutting_torsion_deg'], 1)} | {r['wall_s']:.0f} |"
         )
     return lines
@@ -220,7 +221,7 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
 
 - **Yaw**: on both natural CMU walks the fitted hips yaw more than the shoulders (02_01:
   hip ≈ 5.5° vs shoulder ≈ 1.3°, the same ordering as the README's marker measurement of
-  ±7.9° vs ±2.5°; 35_01: 5.3° vs 4.0°).  The torsion ratio is 0.75 ± 0.24 on 35_01 and
+  ±7.9° vs ±2.5°; 35_01: 5.3° vs 3.9°).  The torsion ratio is 0.74 ± 0.24 on 35_01 and
   withheld on 02_01 (its point value, about 0.24, has a stderr of 0.18).  Neither is near
   the thesis's 4:1 male pattern; both lie between 1:4 and 1:1.  CMU does not label sex,
   so this says nothing about the thesis's sex split, only that real walkers' torsion
@@ -232,9 +233,24 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
   be read against his Cm values.
 - **Stability** (tests/test_real_data.py): with the first or last 10 % of the frames cut
   (02_01, 35_01, Person002) every non-null index moves by less than the combined stderr
-  of the two fits, except the hip pitch (the model's constant pelvic tilt), which is
-  weakly identified: 35_01 gives −26.5 ± 8.4° on all frames but −0.7 ± 11.2° with the
-  first 10 % cut.  Do not read the hip pitch from real data.
+  of the two fits.
+- **Hip pitch** (the model's constant forward tilt of the hips) is withheld on every real
+  file.  To first order it moves the joints as a body tilt plus a constant flexion of
+  both thighs does, and both of those are fitted, so only second-order terms (the pitch
+  times the roll, yaw and limb angles) tell it apart: its variance is 4000-13000 times
+  what it would be with the other parameters known, on synthetic and real walkers
+  alike.  On synthetic walkers (white residuals) that suffices, and the hip pitch comes
+  back with a calibrated stderr (tests/test_fit.py).  Real walkers' misfit is strongly
+  correlated in time and drives those terms instead: before the fit withheld it, 35_01
+  gave −26.5 ± 8.4° on all frames, −0.7 ± 11.2° with the first 10 % cut and
+  −29.0 ± 8.4° with the last 10 % cut (02_01: −7.8 ± 8.0, −17.6 ± 8.3 and −6.0 ± 8.9°).
+  One such misfit: the pelvis obliquity of both CMU walkers runs about 45° out of phase
+  with the model's (35_01: a 3.6° component in phase with the model's roll and a 3.7°
+  one in phase with its yaw), and the fit partly absorbs it by trading hip pitch against
+  body tilt (freeing those phases would move the 35_01 hip pitch by about 11°).  The fit
+  now withholds the hip pitch when it is this degenerate (variance inflation > 1000)
+  and the residuals' lag-1 autocorrelation exceeds 0.5, or when its stderr exceeds both
+  2° and its value.
 - **131_01** (stylised start-walk-stop): only 284 frames (about 2 cycles) are steady
   walking; the rest are dance-like moves.  The fit leaves 10 cm RMS and resolves no
   size or torsion index: the data cannot support them.

@@ -97,6 +97,11 @@ def test_3d_nine_patterns_acceptance(name):
         float(p.hip_rotation_deg[1]), abs=0.3
     )
     assert I["shoulder_hip_ratio"]["value"] == pytest.approx(float(p.shoulder_hip_ratio), rel=0.01)
+    # the constant hip pitch is told from a body tilt only by second-order terms; on data
+    # that follow the model it is still reported, and within its stderr
+    hz = I["hip_rotation_deg"]["z"]
+    assert hz["value"] is not None, res.warnings
+    assert abs(hz["value"] - float(p.hip_rotation_deg[2])) < 3.5 * hz["stderr"], hz
     # the residual is the noise: 5 mm 3D RMS
     assert res.rms_residual == pytest.approx(5.0, rel=0.1)
     assert res.units == "mm"
@@ -153,7 +158,7 @@ def test_uncertainty_is_calibrated():
         "shoulder_hip_ratio": float(p.shoulder_hip_ratio),
     }
     hits, total = 0, 0
-    z_tr = []
+    z_tr, z_hz = [], []
     for seed in range(20):
         I = F.fit(_observe3d(p, fps=30, cycles=4, noise_mm=8.0, seed=100 + seed)).indices
         for k, v in truth.items():
@@ -168,9 +173,17 @@ def test_uncertainty_is_calibrated():
             e = I[part]["y"]
             hits += abs((e["value"] - tv) / e["stderr"]) < 1.96
             total += 1
+        # the hip pitch (near-degenerate with the body tilt: a tilt prior once biased it
+        # by 2-3 stderr on these randomly oriented walkers)
+        e = I["hip_rotation_deg"]["z"]
+        assert e["value"] is not None
+        z_hz.append((e["value"] - float(p.hip_rotation_deg[2])) / e["stderr"])
     coverage = hits / total
     assert 0.90 <= coverage <= 0.99, coverage
     assert 0.6 < np.std(z_tr) < 1.5
+    z_hz = np.asarray(z_hz)
+    assert np.mean(np.abs(z_hz) < 1.96) >= 0.85, z_hz
+    assert np.sqrt(np.mean(z_hz**2)) < 1.5, z_hz
 
 
 def _project(tr, az, noise_px, seed, el=0.0):

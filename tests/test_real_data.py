@@ -91,8 +91,6 @@ def test_indices_stable_when_10_percent_cut(results, trimmed, rel, trim):
     assert cut["period_s"]["value"] is not None
     compared = 0
     for k, e in full.items():
-        if k == "hip_rotation_deg.z":
-            continue  # known weak: see test_hip_pitch_stable_when_cut
         c = cut[k]
         if e["value"] is None or c["value"] is None:
             continue
@@ -102,18 +100,39 @@ def test_indices_stable_when_10_percent_cut(results, trimmed, rel, trim):
     assert compared >= 3  # Kinect: period and shoulder roll/pitch only
 
 
-@pytest.mark.xfail(
-    reason="hip pitch (constant pelvic tilt) is weakly identified on real "
-    "data: 35_01.amc moves -26.5 +- 8.4 -> -0.7 +- 11.2 deg when the first "
-    "10 % is cut",
-    strict=False,
-)
-@pytest.mark.parametrize("rel", TRIMMED[:2])
+def _hip_pitch_withheld_with_reason(r):
+    return r["hip_rotation_deg"]["z"]["value"] is None and any(
+        "hip pitch" in w or "not hip joint centres" in w for w in r["warnings"]
+    )
+
+
+@pytest.mark.parametrize("rel", TRIMMED)
 def test_hip_pitch_stable_when_cut(results, trimmed, rel):
+    """The hip pitch (a constant pelvic tilt in the model) once moved from -26.5 +- 8.4 to
+    -0.7 +- 11.2 deg on 35_01 when the first 10 % was cut: it is identified only through
+    second-order terms that the misfit of real walkers drives.  Either the full and the
+    cut fits both withhold it, each saying why, or they agree within their stderrs."""
     e = results[rel]["hip_rotation_deg"]["z"]
     for t in ("first", "last"):
-        c = trimmed[(rel, t)]["hip_rotation_deg"]["z"]
-        assert abs(e["value"] - c["value"]) < math.hypot(e["stderr"], c["stderr"])
+        cut = trimmed[(rel, t)]
+        c = cut["hip_rotation_deg"]["z"]
+        if e["value"] is None or c["value"] is None:
+            assert _hip_pitch_withheld_with_reason(results[rel]), results[rel]["warnings"]
+            assert _hip_pitch_withheld_with_reason(cut), (t, c, cut["warnings"])
+        else:
+            assert abs(e["value"] - c["value"]) < math.hypot(e["stderr"], c["stderr"]), (t, e, c)
+
+
+def test_withheld_hip_pitch_is_explained(results):
+    # the 35_01 instability came from the near-degeneracy of hip pitch with body tilt and
+    # thigh flexion under time-correlated misfit: the CMU fits say so in so many words
+    for rel in RD.FILES:
+        r = results[rel]
+        if r["hip_rotation_deg"]["z"]["value"] is None:
+            assert _hip_pitch_withheld_with_reason(r), (rel, r["warnings"])
+    for rel in ("cmu-mocap/02_01.c3d", "cmu-mocap/35_01.amc"):
+        ws = results[rel]["warnings"]
+        assert any("hip pitch" in w and "variance inflation" in w for w in ws), (rel, ws)
 
 
 def test_kinect_sex_table_does_not_over_claim(results):
