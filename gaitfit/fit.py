@@ -21,8 +21,8 @@ Solver: a jitted Levenberg-Marquardt (:func:`_lm`) on normal equations that are 
 through the per-frame vector ``z`` (:func:`_normal_equations`); optimistix's
 Levenberg-Marquardt on the same residual is the alternative (``FitOptions(solver=
 "optimistix")``) and the cross-check.  Chosen by measurement (``benchmarks/fit.py``, same
-residual and start): ours ~28x faster than optimistix LM, ~49x scipy's LM with a
-finite-difference Jacobian, ~23x scipy with a jitted ``jacfwd`` Jacobian.  A pseudo-Huber
+residual and start, one core): ours ~25-28x faster than optimistix LM, ~45-52x scipy's LM
+with a finite-difference Jacobian, ~20-24x scipy with a jitted ``jacfwd`` Jacobian.  A pseudo-Huber
 robust loss after a first least-squares pass, and multi-start over the discrete
 ambiguities of 2D data.  Batches of same-shape fits: :func:`_lm_many`.
 
