@@ -115,6 +115,16 @@ def _best(fn, n):
     return min(ts), out
 
 
+def _first_and_best(fn, n):
+    """``(warm s, compile s, output)``: the first call (compile + run), then the best of
+    ``n`` warm calls; compile = first - warm."""
+    t0 = time.perf_counter()
+    fn()
+    first = time.perf_counter() - t0
+    t, out = _best(fn, n)
+    return t, max(first - t, 0.0), out
+
+
 def _lm_args():
     return (jnp.asarray(0.0), jnp.asarray(MAX_STEPS), jnp.asarray(RTOL), jnp.asarray(ATOL))
 
@@ -145,11 +155,8 @@ def single(cycles, fps, repeats, scipy_repeats, padded):
     def ours():
         return jax.block_until_ready(F._lm(th0, jd, prior, *_lm_args()))
 
-    t0 = time.perf_counter()
-    ours()
-    first = time.perf_counter() - t0
-    t_ours, o = _best(ours, repeats)
-    out.update(warm_fit_s=t_ours, compile_s=max(first - t_ours, 0.0), lm_steps=int(o[1]))
+    t_ours, c_ours, o = _first_and_best(ours, repeats)
+    out.update(warm_fit_s=t_ours, compile_s=c_ours, lm_steps=int(o[1]))
     costs = {"ours": cost(ravel_pytree(o[0])[0])}
     conv = {"ours": bool(o[2])}
 
@@ -159,13 +166,10 @@ def single(cycles, fps, repeats, scipy_repeats, padded):
         def ours_p():
             return jax.block_until_ready(F._lm(thp, jdp, prp, *_lm_args()))
 
-        t0 = time.perf_counter()
-        ours_p()
-        fp = time.perf_counter() - t0
-        tp, _ = _best(ours_p, repeats)
+        tp, cp, _ = _first_and_best(ours_p, repeats)
         out.update(
             warm_fit_padded_s=tp,
-            compile_padded_s=max(fp - tp, 0.0),
+            compile_padded_s=cp,
             padded_shape={
                 "frames": int(jdp["obs"].shape[0]),
                 "params": int(ravel_pytree(thp)[0].size),
@@ -176,11 +180,8 @@ def single(cycles, fps, repeats, scipy_repeats, padded):
     def optx_run():
         return jax.block_until_ready(F._solve_optx(th0, jd, prior, d0, MAX_STEPS, RTOL, ATOL))
 
-    t0 = time.perf_counter()
-    optx_run()
-    fo = time.perf_counter() - t0
-    t_optx, oo = _best(optx_run, 1)  # slow: one warm run
-    out.update(optimistix_s=t_optx, optimistix_compile_s=max(fo - t_optx, 0.0))
+    t_optx, c_optx, oo = _first_and_best(optx_run, 1)  # slow: one warm run
+    out.update(optimistix_s=t_optx, optimistix_compile_s=c_optx)
     out["optimistix_steps"] = int(oo[1])
     costs["optimistix"] = cost(ravel_pytree(oo[0])[0])
     conv["optimistix"] = bool(oo[2])
@@ -416,11 +417,8 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=
         def run_l(L=L):
             return jax.block_until_ready(F._lm_many(TH, JD, PR, *_lm_args(), lanes=L))
 
-        t0 = time.perf_counter()
-        run_l()
-        first = time.perf_counter() - t0
-        t, res = _best(run_l, reps)
-        summarise(f"lane refill, {L} lanes", t, max(first - t, 0.0), res, {"lanes": L})
+        t, c, res = _first_and_best(run_l, reps)
+        summarise(f"lane refill, {L} lanes", t, c, res, {"lanes": L})
 
     # sequential Python loop of single jitted fits (no vmap)
     if seq_n:

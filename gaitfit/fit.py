@@ -581,6 +581,18 @@ def _grouped_normal_matrix(groups, Mz, gz):
     return jnp.block(full), jnp.concatenate(gs)
 
 
+def _weighted_residuals(y, data, delta):
+    """Weighted data residuals (flat; pseudo-Huber transformed when ``delta > 0``) and
+    the factor (shape of ``y``) that turns ``d y`` into ``d residual`` row by row."""
+    wt = (data["w"] / data["unit"])[..., None]
+    r = ((y - data["obs"]) * wt).reshape(-1)
+    rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
+    robust = delta > 0
+    row = jnp.broadcast_to(wt, y.shape)
+    row = jnp.where(robust, row * slope.reshape(y.shape), row)
+    return jnp.where(robust, rr, r), row
+
+
 def _normal_equations(theta, data, prior, delta):
     """Residuals and the Gauss-Newton normal equations at ``theta``.
 
@@ -600,14 +612,8 @@ def _normal_equations(theta, data, prior, delta):
     world = _world3 if dim == 3 else _world2
     Z = _frame_z(theta, data, dim)
     y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)  # (T,13,D), (T,13,D,nz)
-    wt = (data["w"] / data["unit"])[..., None]
-    r = ((y - data["obs"]) * wt).reshape(-1)
-    rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
-    robust = delta > 0
     n, nz = Z.shape
-    row = jnp.broadcast_to(wt, y.shape)
-    row = jnp.where(robust, row * slope.reshape(y.shape), row)
-    r = jnp.where(robust, rr, r)
+    r, row = _weighted_residuals(y, data, delta)
     rj = r.reshape(y.shape)
     if "jsel" in data:  # only the joints that have data anywhere (static count)
         Jz, row, rj = (jnp.take(a, data["jsel"], axis=1) for a in (Jz, row, rj))
@@ -674,14 +680,8 @@ def _normal_equations_dense(theta, data, prior, delta):
     :func:`_predict_and_jac`: the reference for :func:`_normal_equations`.
     """
     y, Jy = _predict_and_jac(theta, data)
-    wt = (data["w"] / data["unit"])[..., None]
-    r = ((y - data["obs"]) * wt).reshape(-1)
-    rr, slope = _pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
-    robust = delta > 0
-    scale = (wt[..., None] * jnp.ones_like(y)[..., None]).reshape(-1, 1)
-    scale = jnp.where(robust, scale * slope[:, None], scale)
-    r = jnp.where(robust, rr, r)
-    J = Jy.reshape(r.shape[0], -1) * scale
+    r, row = _weighted_residuals(y, data, delta)
+    J = Jy.reshape(r.shape[0], -1) * row.reshape(-1, 1)
     H_data = J.T @ J
     g = J.T @ r
     flat, unravel = ravel_pytree(theta)
@@ -1166,6 +1166,18 @@ def _body_size(p) -> float:
     return L0
 
 
+def _data_arrays(pos, valid, times, B, L0) -> dict:
+    """The fit's data arrays: observations (NaN -> 0 with weight 0), weights, times from
+    0, the spline basis and the length unit."""
+    return {
+        "obs": np.where(valid[..., None], pos, 0.0),
+        "w": valid.astype(float),
+        "t": times - times[0],
+        "B": B,
+        "unit": L0,
+    }
+
+
 def _setup_3d(traj, joints, period_s, up, opts):
     pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
     p = np.where(valid[..., None], pos, np.nan)
@@ -1235,14 +1247,7 @@ def _setup_3d(traj, joints, period_s, up, opts):
     theta = _base_theta(period, phase, L0, s0, h0, seg0, opts.n_harmonics)
     theta["path"] = pc
     theta["heading"] = hc
-    data = {
-        "obs": np.where(valid[..., None], pos, 0.0),
-        "w": valid.astype(float),
-        "t": times - times[0],
-        "B": B,
-        "R_align": R_align,
-        "unit": L0,
-    }
+    data = {**_data_arrays(pos, valid, times, B, L0), "R_align": R_align}
     # phase relative to the shifted time origin
     theta["phase"] = (phase + times[0] / period) % 1.0
     return theta, data, notes, {"up": u, "L0": L0, "times": times}
@@ -1285,13 +1290,7 @@ def _setup_2d(traj, joints, period_s, opts, azimuth_hint=None):
     theta["az"] = np.array(45.0)
     theta["el"] = np.array(0.0)
     del theta["tilt"]
-    data = {
-        "obs": np.where(valid[..., None], pos, 0.0),
-        "w": valid.astype(float),
-        "t": times - times[0],
-        "B": B,
-        "unit": L0,
-    }
+    data = _data_arrays(pos, valid, times, B, L0)
     theta["phase"] = (phase + times[0] / period) % 1.0
     return theta, data, notes, {"moving_x": moving_x, "fwd_sign": fwd_sign, "L0": L0}
 

@@ -112,6 +112,19 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
             x, y, rtol=0, atol=1e-12 * max(np.abs(y).max(), 1.0), err_msg=name
         )
     assert np.abs(np.asarray(a[3])).max() > 0
+    # outside check: the gradient (d cost / dx = 2 g) against central differences of the
+    # residual vector that optimistix minimises (written separately: _residuals)
+    flat, unravel = ravel_pytree(th)
+    cost = jax.jit(
+        lambda x: jnp.sum(F._residuals(unravel(x), (jd, prior, jnp.asarray(delta))) ** 2)
+    )
+    assert float(cost(flat)) == pytest.approx(float(a[1]), rel=1e-12)
+    g = np.asarray(a[2])
+    for i in (0, flat.size // 4, flat.size // 2, flat.size - 3):
+        h = 1e-6 * max(1.0, abs(float(flat[i])))
+        e = jnp.zeros_like(flat).at[i].set(h)
+        fd = (float(cost(flat + e)) - float(cost(flat - e))) / (2 * h)
+        assert fd == pytest.approx(2 * g[i], rel=1e-4, abs=1e-6 * np.abs(g).max())
 
 
 @pytest.mark.parametrize("name", PATTERNS)
