@@ -11,12 +11,14 @@ CPU, so this module writes the Jacobian down: for a joint ``p`` carried by a rot
 
 from __future__ import annotations
 
+from collections import defaultdict
+
 import jax.numpy as jnp
 import numpy as np
 
 from .model import _limb_rotation, _mm, _mv, _rx, torso_rotation
 
-__all__ = ["local_joints_and_jacobian", "NZ_LOCAL"]
+__all__ = ["local_joints_and_jacobian", "live_columns", "NZ_LOCAL", "ALL_JOINTS"]
 
 #: number of per-frame local quantities: 6 torso angles, 16 limb angles, s, h,
 #: 4 segment lengths, 2 head offsets.
@@ -31,20 +33,57 @@ def _ry(a):
     return jnp.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def local_joints_and_jacobian(z):
+# joint order of gaitfit.trajectory.JOINTS
+_HEAD, _RSHO, _LSHO, _RELB, _LELB, _RWRI, _LWRI = range(7)
+_RHIP, _LHIP, _RKNE, _LKNE, _RANK, _LANK = range(7, 13)
+ALL_JOINTS = tuple(range(13))
+
+#: local z columns that move each joint (structural non-zeros of the Jacobian): the
+#: shoulder angles move the upper body, the hip angles the lower body, a limb segment's
+#: angles its distal joints, s and h every joint (through Cm), a segment length the joints
+#: below it, the head offsets the head.
+_MOVES = {
+    _HEAD: (0, 1, 2, 22, 23, 28, 29),
+    _RSHO: (0, 1, 2, 22, 23),
+    _LSHO: (0, 1, 2, 22, 23),
+    _RELB: (0, 1, 2, 6, 7, 22, 23, 26),
+    _LELB: (0, 1, 2, 10, 11, 22, 23, 26),
+    _RWRI: (0, 1, 2, 6, 7, 8, 9, 22, 23, 26, 27),
+    _LWRI: (0, 1, 2, 10, 11, 12, 13, 22, 23, 26, 27),
+    _RHIP: (3, 4, 5, 22, 23),
+    _LHIP: (3, 4, 5, 22, 23),
+    _RKNE: (3, 4, 5, 14, 15, 22, 23, 24),
+    _LKNE: (3, 4, 5, 18, 19, 22, 23, 24),
+    _RANK: (3, 4, 5, 14, 15, 16, 17, 22, 23, 24, 25),
+    _LANK: (3, 4, 5, 18, 19, 20, 21, 22, 23, 24, 25),
+}
+
+
+def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
+    """The local z columns (of ``0..29``) that move any of ``joints`` (sorted)."""
+    return tuple(sorted({c for j in joints for c in _MOVES[j]}))
+
+
+def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
     """Joints relative to Cm (torso units, body axes) and ``d joints / d z[:30]``.
 
     ``z[0:3]`` shoulder (roll, yaw, pitch), ``z[3:6]`` hip, ``z[6:22]`` limb angles
     (8 segments x (x, z), Table 3 signs), ``z[22]`` s, ``z[23]`` h, ``z[24:28]`` femur,
     tibia, humerus, ulna, ``z[28:30]`` head (up, forward); angles in radians.
-    Returns ``(X (13, 3), J (13, 3, 30))``.
+    ``joints`` (static indices into :data:`gaitfit.trajectory.JOINTS`) and ``cols``
+    (static local z columns; default all 30) select what is built: only those joints
+    and columns are computed, so a fit of torso markers does not pay for the limbs.
+    Returns ``(X (len(joints), 3), J (len(joints), 3, len(cols)))``.
     """
+    cols = tuple(range(NZ_LOCAL)) if cols is None else tuple(cols)
+    joints = tuple(joints)
     s_w, h_w = z[22], z[23]
     S = s_w + h_w
     t_s, t_h = s_w / S, h_w / S
     head_up, head_fwd = z[28], z[29]
     L_fem, L_tib, L_hum, L_uln = z[24], z[25], z[26], z[27]
     zero = jnp.zeros_like(s_w)
+    la = z[6:22].reshape(8, 2)
 
     def torso(ang):
         roll, yaw, pitch = ang[0], ang[1], ang[2]
@@ -56,91 +95,93 @@ def local_joints_and_jacobian(z):
 
     Rs, ws = torso(z[0:3])
     Rh, wh = torso(z[3:6])
-    la = z[6:22].reshape(8, 2)
+    # d/ds and d/dh of the points carried by each torso half (t_s = s/(s+h), ...)
+    a, b = h_w / S**2, s_w / S**2
+    X, D = {}, defaultdict(dict)  # D[joint][column] = d joint / d z[column]
 
-    r_sho = _mv(Rs, jnp.stack([zero, t_s, s_w / 2]))
-    l_sho = _mv(Rs, jnp.stack([zero, t_s, -s_w / 2]))
-    head = _mv(Rs, jnp.stack([head_fwd, t_s + head_up, zero]))
-    r_hip = _mv(Rh, jnp.stack([zero, -t_h, h_w / 2]))
-    l_hip = _mv(Rh, jnp.stack([zero, -t_h, -h_w / 2]))
+    def root(j, R, ang_cols, w_ang, p_local, ds_local, dh_local):
+        X[j] = _mv(R, p_local)
+        for c, w in zip(ang_cols, w_ang, strict=True):
+            D[j][c] = jnp.cross(w, X[j])
+        D[j][22], D[j][23] = _mv(R, ds_local), _mv(R, dh_local)
 
-    def chain(Rpar, root, i, L1, L2):
+    half = jnp.stack([zero, zero, 0.5 + zero])
+    upper = (Rs, (0, 1, 2), ws)
+    lower = (Rh, (3, 4, 5), wh)
+    need = set(joints)
+    if need & {_RSHO, _RELB, _RWRI}:
+        root(
+            _RSHO,
+            *upper,
+            jnp.stack([zero, t_s, s_w / 2]),
+            jnp.stack([zero, a, zero]) + half,
+            jnp.stack([zero, -b, zero]),
+        )
+    if need & {_LSHO, _LELB, _LWRI}:
+        root(
+            _LSHO,
+            *upper,
+            jnp.stack([zero, t_s, -s_w / 2]),
+            jnp.stack([zero, a, zero]) - half,
+            jnp.stack([zero, -b, zero]),
+        )
+    if _HEAD in need:
+        root(
+            _HEAD,
+            *upper,
+            jnp.stack([head_fwd, t_s + head_up, zero]),
+            jnp.stack([zero, a, zero]),
+            jnp.stack([zero, -b, zero]),
+        )
+        D[_HEAD][28], D[_HEAD][29] = Rs[:, 1], Rs[:, 0]
+    if need & {_RHIP, _RKNE, _RANK}:
+        root(
+            _RHIP,
+            *lower,
+            jnp.stack([zero, -t_h, h_w / 2]),
+            jnp.stack([zero, a, zero]),
+            jnp.stack([zero, -b, zero]) + half,
+        )
+    if need & {_LHIP, _LKNE, _LANK}:
+        root(
+            _LHIP,
+            *lower,
+            jnp.stack([zero, -t_h, -h_w / 2]),
+            jnp.stack([zero, a, zero]),
+            jnp.stack([zero, -b, zero]) - half,
+        )
+
+    def chain(top, j_root, j_mid, j_end, i, L1, L2, c_L1, c_L2):
+        """A two-segment limb hanging from ``j_root`` (segment angles ``la[i]``,
+        ``la[i + 1]``; z columns ``6 + 2 i ...``, length columns ``c_L1``, ``c_L2``)."""
+        if not need & {j_mid, j_end}:
+            return
+        Rpar, ang_cols, w_ang = top
         Rx1 = _rx(la[i, 0])
         Rp = _mm(Rpar, _limb_rotation(la[i, 0], la[i, 1]))
-        mid = root - L1 * Rp[:, 1]
+        X[j_mid] = X[j_root] - L1 * Rp[:, 1]
         Rx2 = _rx(la[i + 1, 0])
         Rd = _mm(Rp, _limb_rotation(la[i + 1, 0], la[i + 1, 1]))
-        end = mid - L2 * Rd[:, 1]
-        axes = (
-            _mv(Rpar, _EX),  # proximal x, pivot root
-            -_mv(_mm(Rpar, Rx1), _EZ),  # proximal z, pivot root
-            _mv(Rp, _EX),  # distal x, pivot mid
-            -_mv(_mm(Rp, Rx2), _EZ),  # distal z, pivot mid
-        )
-        return mid, end, axes, -Rp[:, 1], -Rd[:, 1]
+        X[j_end] = X[j_mid] - L2 * Rd[:, 1]
+        prox = (_mv(Rpar, _EX), -_mv(_mm(Rpar, Rx1), _EZ))  # pivot: the root
+        dist = (_mv(Rp, _EX), -_mv(_mm(Rp, Rx2), _EZ))  # pivot: the middle joint
+        c0 = 6 + 2 * i
+        for j in (j_mid, j_end):
+            for c, w in zip(ang_cols, w_ang, strict=True):
+                D[j][c] = jnp.cross(w, X[j])
+            D[j][22], D[j][23] = D[j_root][22], D[j_root][23]
+            for k, w in enumerate(prox):
+                D[j][c0 + k] = jnp.cross(w, X[j] - X[j_root])
+            D[j][c_L1] = -Rp[:, 1]
+        for k, w in enumerate(dist):
+            D[j_end][c0 + 2 + k] = jnp.cross(w, X[j_end] - X[j_mid])
+        D[j_end][c_L2] = -Rd[:, 1]
 
-    r_elb, r_wri, ax_ra, dLh_r, dLu_r = chain(Rs, r_sho, 0, L_hum, L_uln)
-    l_elb, l_wri, ax_la, dLh_l, dLu_l = chain(Rs, l_sho, 2, L_hum, L_uln)
-    r_kne, r_ank, ax_rl, dLf_r, dLt_r = chain(Rh, r_hip, 4, L_fem, L_tib)
-    l_kne, l_ank, ax_ll, dLf_l, dLt_l = chain(Rh, l_hip, 6, L_fem, L_tib)
-    X = jnp.stack(
-        [head, r_sho, l_sho, r_elb, l_elb, r_wri, l_wri, r_hip, l_hip, r_kne, l_kne, r_ank, l_ank]
-    )
-    z3 = jnp.zeros(3)
-    cols = []
-    sho_mask = jnp.array([1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0], dtype=X.dtype)[:, None]
-    hip_mask = 1.0 - sho_mask
-    # torso angles: the whole subtree rotates about Cm (the origin)
-    for w in ws:
-        cols.append(jnp.cross(w, X) * sho_mask)
-    for w in wh:
-        cols.append(jnp.cross(w, X) * hip_mask)
-
-    def limb_cols(axes, root, mid, end, i_mid, i_end):
-        out = []
-        for k, w in enumerate(axes):
-            pivot = root if k < 2 else mid
-            c = jnp.zeros((13, 3))
-            if k < 2:
-                c = c.at[i_mid].set(jnp.cross(w, mid - pivot))
-            c = c.at[i_end].set(jnp.cross(w, end - pivot))
-            out.append(c)
-        return out
-
-    limb = [
-        limb_cols(ax_ra, r_sho, r_elb, r_wri, 3, 5),
-        limb_cols(ax_la, l_sho, l_elb, l_wri, 4, 6),
-        limb_cols(ax_rl, r_hip, r_kne, r_ank, 9, 11),
-        limb_cols(ax_ll, l_hip, l_kne, l_ank, 10, 12),
-    ]
-    # z order: r_humerus(x,z), r_ulna(x,z), l_humerus, l_ulna, r_femur, r_tibia, l_femur, l_tibia
-    for lc in limb:
-        cols += [lc[0], lc[1], lc[2], lc[3]]
-    # widths
-    a = h_w / S**2
-    b = s_w / S**2
-    d_rs_s = _mv(Rs, jnp.stack([zero, a, 0.5 + zero]))
-    d_ls_s = _mv(Rs, jnp.stack([zero, a, -0.5 + zero]))
-    d_hd_s = _mv(Rs, jnp.stack([zero, a, zero]))
-    d_sh_h = _mv(Rs, jnp.stack([zero, -b, zero]))  # all shoulder points, d/dh
-    d_hp_s = _mv(Rh, jnp.stack([zero, a, zero]))  # both hips, d/ds
-    d_rh_h = _mv(Rh, jnp.stack([zero, -b, 0.5 + zero]))
-    d_lh_h = _mv(Rh, jnp.stack([zero, -b, -0.5 + zero]))
-    ds = jnp.stack([d_hd_s, d_rs_s, d_ls_s, d_rs_s, d_ls_s, d_rs_s, d_ls_s] + [d_hp_s] * 6)
-    dh = jnp.stack([d_sh_h] * 7 + [d_rh_h, d_lh_h, d_rh_h, d_lh_h, d_rh_h, d_lh_h])
-    cols += [ds, dh]
-
-    def seg_col(entries):
-        c = jnp.zeros((13, 3))
-        for i, v in entries:
-            c = c.at[i].set(v)
-        return c
-
-    cols.append(seg_col([(9, dLf_r), (11, dLf_r), (10, dLf_l), (12, dLf_l)]))  # femur
-    cols.append(seg_col([(11, dLt_r), (12, dLt_l)]))  # tibia
-    cols.append(seg_col([(3, dLh_r), (5, dLh_r), (4, dLh_l), (6, dLh_l)]))  # humerus
-    cols.append(seg_col([(5, dLu_r), (6, dLu_l)]))  # ulna
-    cols.append(seg_col([(0, Rs[:, 1])]))  # head up
-    cols.append(seg_col([(0, Rs[:, 0])]))  # head forward
-    del z3
-    return X, jnp.stack(cols, -1)
+    chain(upper, _RSHO, _RELB, _RWRI, 0, L_hum, L_uln, 26, 27)
+    chain(upper, _LSHO, _LELB, _LWRI, 2, L_hum, L_uln, 26, 27)
+    chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25)
+    chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25)
+    z3 = jnp.zeros(3, dtype=z.dtype)
+    Xs = jnp.stack([X[j] for j in joints])
+    J = jnp.stack([jnp.stack([D[j].get(c, z3) for c in cols], -1) for j in joints])
+    return Xs, J

@@ -51,7 +51,7 @@ import optimistix as optx
 from jax.flatten_util import ravel_pytree
 from scipy.interpolate import BSpline
 
-from ._kinematics import local_joints_and_jacobian
+from ._kinematics import ALL_JOINTS, NZ_LOCAL, live_columns, local_joints_and_jacobian
 from .camera import view_basis
 from .errors import GaitfitError, GaitfitWarning
 from .indices import cutting_torsion_index, estimate_period, up_vector
@@ -252,9 +252,13 @@ def _frame_z(theta, data, dim):
     return jnp.concatenate(cols, -1)
 
 
-def _world3(z, R_align):
-    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 40)."""
-    X, Jl = local_joints_and_jacobian(z)
+def _world3(z, R_align, joints=ALL_JOINTS, cols=None):
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 40).
+
+    ``joints`` and ``cols`` (static; local z columns, default all 30) restrict the
+    output to those joints and to the columns ``cols + (30..39)``."""
+    X, Jl = local_joints_and_jacobian(z, joints, cols)
+    nj = len(joints)
     osc, L = z[30:33], z[33]
     Xo = X + osc[None, :]
     M = _mm(_mm(R_align, _tilt(z[35], z[36])), _rot_about_y(z[34]))
@@ -263,22 +267,24 @@ def _world3(z, R_align):
     Jw_local = (M[None, :, 0, None] * Jl[:, 0:1] + M[None, :, 1, None] * Jl[:, 1:2]) + M[
         None, :, 2, None
     ] * Jl[:, 2:3]
-    Jw_local = Jw_local * L  # (13, 3, 30)
-    J_osc = jnp.broadcast_to((M * L)[None], (13, 3, 3))
+    Jw_local = Jw_local * L  # (nj, 3, len(cols))
+    J_osc = jnp.broadcast_to((M * L)[None], (nj, 3, 3))
     J_L = jnp.sum(M[None] * Xo[:, None, :], -1)[..., None]
     w_head = _mv(_mm(R_align, _tilt(z[35], z[36])), jnp.array([0.0, 1.0, 0.0]))
     w_ax = _mv(_mm(R_align, _rz(z[36])), jnp.array([1.0, 0.0, 0.0]))
     w_az = R_align[:, 2]
     J_rot = jnp.stack([jnp.cross(w, W) for w in (w_head, w_ax, w_az)], -1)
-    J_path = jnp.broadcast_to(jnp.eye(3)[None], (13, 3, 3))
+    J_path = jnp.broadcast_to(jnp.eye(3)[None], (nj, 3, 3))
     J = jnp.concatenate([Jw_local, J_osc, J_L, J_rot, J_path], -1)
     return W + z[37:40][None, :], J
 
 
-def _world2(z, R_align):
-    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 38)."""
+def _world2(z, R_align, joints=ALL_JOINTS, cols=None):
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 38)
+    (``joints``, ``cols``: as :func:`_world3`)."""
     del R_align
-    X, Jl = local_joints_and_jacobian(z)
+    X, Jl = local_joints_and_jacobian(z, joints, cols)
+    nj = len(joints)
     osc, L = z[30:33], z[33]
     Xo = X + osc[None, :]
     (_, right, up), (_, dr_az, du_az), (_, dr_el, du_el) = (
@@ -289,11 +295,11 @@ def _world2(z, R_align):
     P = jnp.stack([right, -up])  # (2, 3)
     U = L * jnp.sum(P[None] * Xo[:, None, :], -1)  # (13, 2)
     J_local = jnp.einsum("ij,njk->nik", P, Jl) * L
-    J_osc = jnp.broadcast_to((P * L)[None], (13, 2, 3))
+    J_osc = jnp.broadcast_to((P * L)[None], (nj, 2, 3))
     J_L = jnp.sum(P[None] * Xo[:, None, :], -1)[..., None]
     J_az = (L * jnp.stack([Xo @ dr_az, -(Xo @ du_az)], -1))[..., None]
     J_el = (L * jnp.stack([Xo @ dr_el, -(Xo @ du_el)], -1))[..., None]
-    J_path = jnp.broadcast_to(jnp.eye(2)[None], (13, 2, 2))
+    J_path = jnp.broadcast_to(jnp.eye(2)[None], (nj, 2, 2))
     J = jnp.concatenate([J_local, J_osc, J_L, J_az, J_el, J_path], -1)
     return U + z[36:38][None, :], J
 
@@ -473,7 +479,7 @@ def _pseudo_huber_and_slope(r, delta):
     return rr, slope
 
 
-def _param_groups(theta, data):
+def _param_groups(theta, data, zlive=None):
     """How the flat parameters enter the per-frame vector ``z``, grouped by time basis.
 
     Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
@@ -485,6 +491,12 @@ def _param_groups(theta, data):
     ``(z_index (n,), u (T, n) or None, basis (T, K))``, whose parameters are ordered
     ``(i, k)`` group after group, and ``pos`` (P,), the position in that order of each
     parameter in ``ravel_pytree`` order (sorted keys, each leaf raveled).
+
+    ``zlive`` (static, default all): the z components that move a fitted joint
+    (:func:`_joint_selection`); the returned ``z_index`` are positions in ``zlive``
+    (``len(zlive)`` for ``phi``), and parameters of the other components, whose
+    data-only rows of ``J`` are zero, are left out of the groups and placed after them
+    in ``pos``.
     """
     dim = data["obs"].shape[-1]
     nz = _NZ[dim]
@@ -502,11 +514,19 @@ def _param_groups(theta, data):
     for k in sorted(theta):
         offset[k] = o
         o += sizes[k]
-    groups, order = [], []  # order: ravel index of each parameter in group order
+    zlive = np.arange(nz) if zlive is None else np.asarray(zlive)
+    at = {int(zi): i for i, zi in enumerate(zlive)} | {nz: len(zlive)}
+    groups, order, dead = [], [], []  # ravel indices of the parameters, in group order
 
     def add(z, u, bas, ravel_idx):
-        groups.append((np.asarray(z), u, bas))
-        order.extend(int(i) for i in np.asarray(ravel_idx).reshape(-1))
+        z = np.asarray(z)
+        idx = np.asarray(ravel_idx).reshape(len(z), -1)  # parameter (i, k): row i
+        m = np.array([int(zi) in at for zi in z])
+        dead.extend(int(i) for i in idx[~m].reshape(-1))
+        if m.any():
+            zl = np.array([at[int(zi)] for zi in z[m]])
+            groups.append((zl, None if u is None else u[:, np.flatnonzero(m)], bas))
+            order.extend(int(i) for i in idx[m].reshape(-1))
 
     # limb (8, 2, kl): z = 6 + (2 m + a), parameter (i, k) is already ravel order
     add(6 + np.arange(16), None, d2r * basis, offset["limb"] + np.arange(16 * kl))
@@ -550,7 +570,7 @@ def _param_groups(theta, data):
         one[:, None],
         [offset[k] + i for k, i, _, _ in sc],
     )
-    order = np.asarray(order)
+    order = np.asarray(order + dead)
     assert np.array_equal(np.sort(order), np.arange(o)), "parameter groups miss a leaf"
     pos = np.empty(o, dtype=int)
     pos[order] = np.arange(o)
@@ -610,24 +630,56 @@ def _normal_equations(theta, data, prior, delta):
     """
     dim = data["obs"].shape[-1]
     world = _world3 if dim == 3 else _world2
+    joints, cols, zlive = _joint_selection(data)
     Z = _frame_z(theta, data, dim)
-    y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)  # (T,13,D), (T,13,D,nz)
+    # (T, nj, D), (T, nj, D, nl): only the fitted joints and the z columns that move them
+    y, Jz = jax.vmap(lambda z: world(z, data["R_align"], joints, cols))(Z)
     n, nz = Z.shape
-    r, row = _weighted_residuals(y, data, delta)
-    rj = r.reshape(y.shape)
-    if "jsel" in data:  # only the joints that have data anywhere (static count)
-        Jz, row, rj = (jnp.take(a, data["jsel"], axis=1) for a in (Jz, row, rj))
-    Jz = Jz.reshape(n, -1, nz)
-    J_phi = jnp.einsum("trk,tk->tr", Jz, _dz_dphi(theta, data, nz))
-    Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row.reshape(n, -1, 1)  # (T, R, nz+1)
+    ji = np.asarray(joints)
+    sel = {k: data[k][:, ji] for k in ("obs", "w")} | {"unit": data["unit"]}
+    r, row = _weighted_residuals(y, sel, delta)
+    Jz = Jz.reshape(n, -1, len(zlive))
+    J_phi = jnp.einsum("trk,tk->tr", Jz, _dz_dphi(theta, data, nz)[:, zlive])
+    Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row.reshape(n, -1, 1)  # (T, R, nl+1)
     Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
-    gz = jnp.einsum("trk,tr->tk", Jx, rj.reshape(n, -1))
-    groups, pos = _param_groups(theta, data)
+    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    groups, pos = _param_groups(theta, data, zlive)
     Hg, gg = _grouped_normal_matrix(groups, Mz, gz)
+    n_dead = pos.size - gg.shape[0]  # parameters that move no fitted joint: zero rows
+    Hg, gg = jnp.pad(Hg, ((0, n_dead), (0, n_dead))), jnp.pad(gg, (0, n_dead))
     H_data, g = Hg[pos][:, pos], gg[pos]
+    if len(joints) < len(ALL_JOINTS):  # the other joints have no data: zero residuals
+        r = jnp.zeros(data["obs"].shape, r.dtype).at[:, ji].set(r.reshape(y.shape))
+        r = r.reshape(-1)
     H, g, pr = _add_prior(theta, prior, H_data, g)
     cost = jnp.sum(r**2) + jnp.sum(pr**2)
     return r, cost, g, H, H_data
+
+
+@dataclass(frozen=True)
+class _Joints:
+    """A static set of joint indices (a pytree without leaves: it is part of the
+    compiled function's key, so the kinematics are traced for these joints only)."""
+
+    idx: tuple[int, ...]
+
+    def __iter__(self):
+        return iter(self.idx)
+
+    def __len__(self):
+        return len(self.idx)
+
+
+jax.tree_util.register_static(_Joints)
+
+
+def _joint_selection(data):
+    """Static ``(joints, cols, zlive)``: the fitted joints (``data["jsel"]``, else all),
+    the local z columns that move them and the z components (of ``_NZ[dim]``) that do."""
+    dim = data["obs"].shape[-1]
+    joints = tuple(data["jsel"]) if "jsel" in data else ALL_JOINTS
+    cols = live_columns(joints)
+    return joints, cols, np.asarray(cols + tuple(range(NZ_LOCAL, _NZ[dim])))
 
 
 def _add_prior(theta, prior, H, g):
@@ -1295,10 +1347,10 @@ def _setup_2d(traj, joints, period_s, opts, azimuth_hint=None):
     return theta, data, notes, {"moving_x": moving_x, "fwd_sign": fwd_sign, "L0": L0}
 
 
-def _observed_joints(w) -> np.ndarray:
-    """Indices of the joints with data in any frame: the normal equations skip the
-    others' rows (their count fixes the compiled shape, their identity does not)."""
-    return np.flatnonzero(np.asarray(w).sum(0) > 0).astype(np.int32)
+def _observed_joints(w) -> _Joints:
+    """The joints with data in any frame (static): the normal equations compute only
+    their kinematics, and only the parameters that move them enter the GEMMs."""
+    return _Joints(tuple(int(j) for j in np.flatnonzero(np.asarray(w).sum(0) > 0)))
 
 
 def _pad_data(data, theta):
