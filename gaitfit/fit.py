@@ -54,7 +54,7 @@ from scipy.interpolate import BSpline
 from ._kinematics import ALL_JOINTS, NZ_LOCAL, live_columns, local_joints_and_jacobian
 from .camera import view_basis
 from .errors import GaitfitError, GaitfitWarning
-from .indices import cutting_torsion_index, estimate_period, up_vector
+from .indices import _body_axis, cutting_torsion_index, estimate_period, up_vector
 from .model import _mm, _mv, _rz, body_joints
 from .params import WalkerParams, table3_limb_coeffs
 from .trajectory import JOINT_INDEX, JOINTS, Trajectory
@@ -745,6 +745,14 @@ def _normal_equations_dense(theta, data, prior, delta):
     return r, cost, g, H, H_data
 
 
+#: initial damping (relative to diag(J^T J)).  1e-3 held the near-degenerate directions
+#: (variance inflation ~1e4, e.g. hip pitch vs tilt) back by ~10x per step, so the last
+#: few steps converged linearly; 1e-4 measured: batch trials 6.7 -> 5.1 steps, synthetic
+#: 3D/2D fits 1-3 fewer, the nine real files the same total (scripts as in
+#: benchmarks/README.md), the same optima (indices agree to 1e-7).
+_LAMBDA0 = 1e-4
+
+
 def _lm_state0(x0, n_d):
     """Levenberg-Marquardt state before the first (zero) step at ``x0``."""
     p = x0.shape[0]
@@ -756,7 +764,7 @@ def _lm_state0(x0, n_d):
         zeros_pp,
         zeros_pp,
         jnp.asarray(jnp.inf, x0.dtype),
-        jnp.asarray(1e-3, x0.dtype),
+        jnp.asarray(_LAMBDA0, x0.dtype),
         jnp.asarray(2.0, x0.dtype),
         jnp.asarray(0),
         jnp.asarray(False),
@@ -1015,7 +1023,41 @@ def _init_period_phase(pos, valid, times, fps, period_s, fwd_axis_fn):
         # sep ~ R cos(w t - d): max (right foot forward, phase 0) at t* = d / w
         d = math.atan2(c[1], c[0])
         phase = (-(d / w) / period_s) % 1.0
+    elif p.shape[2] == 3:
+        phase = _phase_from_twist(p, times, period_s, fwd_axis_fn)
     return float(period_s), float(phase)
+
+
+def _phase_from_twist(p, times, period_s, fwd_of) -> float:
+    """Gait phase from the torso's twist (3D, no ankles seen; 0 when unresolved).
+
+    The yaw of the shoulder line minus that of the hip line is ``-(a_s + a_h) cos(2 pi
+    phi)`` (Table 2's counter-rotation, signs of :func:`gaitfit.model.rotation_angles`),
+    and a line's yaw is the forward component of its unit right-minus-left vector.  With
+    both amplitudes positive the phase follows; a walker whose shoulders and hips turn
+    together (``a_s + a_h`` near 0, or negative) only changes the start, as the fit
+    resolves the rest (torso-only data cannot tell ``phi`` from ``phi + 1/2`` with the
+    roll and yaw amplitudes negated anyway).
+    """
+
+    def unit_fwd(a, b):
+        v = p[:, _J[a]] - p[:, _J[b]]
+        return fwd_of(v / np.linalg.norm(v, axis=-1, keepdims=True))
+
+    with np.errstate(all="ignore"):
+        tw = unit_fwd("r_shoulder", "l_shoulder") - unit_fwd("r_hip", "l_hip")
+    ok = np.isfinite(tw)
+    if ok.sum() < 8:
+        return 0.0
+    w = _TWO_PI / period_s
+    A = np.stack([np.cos(w * times[ok]), np.sin(w * times[ok]), np.ones(ok.sum())], -1)
+    c, *_ = np.linalg.lstsq(A, tw[ok], rcond=None)
+    sd = float(np.std(tw[ok] - A @ c))
+    amp = math.hypot(c[0], c[1])
+    if amp < max(math.radians(1.0), 3.0 * sd * math.sqrt(2.0 / ok.sum())):
+        return 0.0  # no measurable twist: keep the default start
+    d = math.atan2(c[1], c[0])  # tw ~ amp cos(w t - d) = amp cos(w t + 2 pi phase + pi)
+    return (-(d / w) / period_s - 0.5) % 1.0
 
 
 def _pad3(p2):
@@ -1230,6 +1272,31 @@ def _data_arrays(pos, valid, times, B, L0) -> dict:
     }
 
 
+def _tilt_np(ax, az) -> np.ndarray:
+    """:func:`_tilt` in numpy (set-up code compiles nothing)."""
+    cx, sx, cz, sz = math.cos(ax), math.sin(ax), math.cos(az), math.sin(az)
+    Rx = np.array([[1.0, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1.0]])
+    return Rz @ Rx
+
+
+def _init_tilt(p, R_align, min_deg=10.0) -> np.ndarray:
+    """Start of the tilt ``(ax, az)`` (:func:`_tilt`): the body's measured ankle->head
+    axis where it lies more than ``min_deg`` off the up of ``R_align`` (a coordinate
+    axis, :func:`gaitfit.indices.up_vector`), as in data recorded in a rotated frame;
+    zero otherwise (the few degrees of a walker's lean are left to the fit, as before).
+    ``R_align @ _tilt(ax, az) @ e_y = (-sin az cos ax, cos az cos ax, sin ax)`` in body
+    axes, solved for the measured direction."""
+    try:
+        d = _body_axis(p)
+    except GaitfitError:
+        return np.zeros(2)
+    b = R_align.T @ (d / np.linalg.norm(d))
+    if math.degrees(math.acos(np.clip(b[1], -1.0, 1.0))) <= min_deg:
+        return np.zeros(2)
+    return np.array([math.asin(np.clip(b[2], -1.0, 1.0)), math.atan2(-b[0], b[1])])
+
+
 def _setup_3d(traj, joints, period_s, up, opts):
     pos, valid, times, fps, notes = _prepare_common(traj, joints, period_s)
     p = np.where(valid[..., None], pos, np.nan)
@@ -1267,14 +1334,18 @@ def _setup_3d(traj, joints, period_s, up, opts):
     r0 = r0 / np.linalg.norm(r0)
     f0 = np.cross(u, r0)
     R_align = np.stack([f0, u, r0], -1)  # columns: body x, y, z in data axes
+    tilt0 = _init_tilt(full if full.shape[0] == p.shape[0] else p, R_align)
+    M0 = R_align @ _tilt_np(*tilt0)  # the tilted body axes at the start
 
     def fwd_of(v):
-        return v @ f0
+        return v @ M0[:, 0]
 
     period, phase = _init_period_phase(pos, valid, times, fps, period_s, fwd_of)
-    # per-frame heading from the lateral direction (angle about up)
-    lat_h = lat_t - (lat_t @ u)[:, None] * u
-    ang = np.arctan2(-(lat_h @ f0), lat_h @ r0)  # rotating z toward -x is +heading
+    # per-frame heading from the lateral direction: its angle about the (tilted) body up,
+    # R_align @ tilt @ R_y(heading) @ e_z = lateral, R_y(a) e_z = (sin a, 0, cos a)
+    # (the sign was flipped before 2026-12: the start mirrored a turning walk's heading)
+    lat_h = lat_t @ M0  # body axes
+    ang = np.arctan2(lat_h[:, 0], lat_h[:, 2])
     ang = np.unwrap(np.where(np.isfinite(ang), ang, 0.0))
     dur = float(times[-1] - times[0])
     n_int = max(1, min(opts.max_knot_intervals, int(math.ceil(dur / (opts.knot_cycles * period)))))
@@ -1299,6 +1370,7 @@ def _setup_3d(traj, joints, period_s, up, opts):
     theta = _base_theta(period, phase, L0, s0, h0, seg0, opts.n_harmonics)
     theta["path"] = pc
     theta["heading"] = hc
+    theta["tilt"] = tilt0
     data = {**_data_arrays(pos, valid, times, B, L0), "R_align": R_align}
     # phase relative to the shifted time origin
     theta["phase"] = (phase + times[0] / period) % 1.0

@@ -177,6 +177,19 @@ def up_vector(data, up=None) -> np.ndarray:
             return v
         v = np.asarray(up, float)
         return v / np.linalg.norm(v)
+    d = _body_axis(p)
+    k = int(np.argmax(np.abs(d)))
+    v = np.zeros(dim)
+    v[k] = np.sign(d[k])
+    return v
+
+
+def _body_axis(data) -> np.ndarray:
+    """Mean ankle->head vector (data units; not normalised), or its fallbacks for
+    partial joint sets: head above the hips, knees above the ankles, shoulders above
+    the wrists, hips above the knees.  The unsnapped direction behind :func:`up_vector`.
+    """
+    p = _pos(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         d = np.nanmean(p[:, _HEAD] - 0.5 * (p[:, _RA] + p[:, _LA]), axis=0)
@@ -199,10 +212,7 @@ def up_vector(data, up=None) -> np.ndarray:
         raise GaitfitError(
             "cannot find the up direction from these joints; pass the vertical axis (up=)"
         )
-    k = int(np.argmax(np.abs(d)))
-    v = np.zeros(dim)
-    v[k] = np.sign(d[k])
-    return v
+    return d
 
 
 def _forward_separation(p, sep):
