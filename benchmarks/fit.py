@@ -265,10 +265,10 @@ def _lm1(th, jd, pr):
     return F._lm(th, jd, pr, *_lm_args())
 
 
-def _core_worker(core, n, seed, barrier, queue):
+def _core_worker(core, n, seed, reps, barrier, queue):
     """One of the 2-core batch workers: pinned to ``core``, fits ``n`` trials with a
-    compiled ``lax.map`` (compiled and run once before the timed run, which starts on
-    the barrier so that both workers' timed runs overlap)."""
+    compiled ``lax.map`` (compiled and run once before the ``reps`` timed runs, each of
+    which starts on the barrier so that both workers' timed runs overlap)."""
     _pin(core)
     jax.config.update("jax_enable_x64", True)
     TH, JD, PR, truth = _trials(n, seed=seed)
@@ -276,16 +276,30 @@ def _core_worker(core, n, seed, barrier, queue):
     t0 = time.perf_counter()
     jax.block_until_ready(fn(TH, JD, PR))
     first = time.perf_counter() - t0
-    barrier.wait()
-    t0 = time.perf_counter()
-    res = jax.block_until_ready(fn(TH, JD, PR))
-    t = time.perf_counter() - t0
-    conv = int(np.asarray(res[2]).sum())
-    queue.put({"core": core, "n": n, "warm_s": t, "first_s": first, "converged": conv})
+    ts = []
+    for _ in range(reps):
+        barrier.wait()
+        t0 = time.perf_counter()
+        res = jax.block_until_ready(fn(TH, JD, PR))
+        ts.append(time.perf_counter() - t0)
+    steps = np.asarray(res[1])
+    queue.put(
+        {
+            "core": core,
+            "n": n,
+            "warm_s": ts,
+            "first_s": first,
+            "converged": int(np.asarray(res[2]).sum()),
+            "steps_mean": float(steps.mean()),
+            "steps_max": int(steps.max()),
+        }
+    )
 
 
-def batch_two_cores(n):
-    """``n`` trials split over two processes, each pinned to its own core."""
+def batch_two_cores(n, reps=3):
+    """``n`` trials split over two processes, each pinned to its own core; ``reps``
+    overlapping timed runs, the wall of each the slower worker's; fits/s from the
+    median wall (the best one is reported too)."""
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
@@ -293,7 +307,7 @@ def batch_two_cores(n):
     half = [n // 2, n - n // 2]
     cores = (_ALL_CPUS + _ALL_CPUS)[:2]  # the parent's cores before it pinned itself
     procs = [
-        ctx.Process(target=_core_worker, args=(cores[i], half[i], 11 + i, barrier, queue))
+        ctx.Process(target=_core_worker, args=(cores[i], half[i], 11 + i, reps, barrier, queue))
         for i in (0, 1)
     ]
     for p in procs:
@@ -301,17 +315,21 @@ def batch_two_cores(n):
     outs = [queue.get(timeout=1800) for _ in procs]
     for p in procs:
         p.join()
-    wall = max(o["warm_s"] for o in outs)
+    walls = [max(o["warm_s"][k] for o in outs) for k in range(reps)]
+    wall = float(np.median(walls))
     v = {
         "fits_per_s": n / wall,
+        "fits_per_s_best": n / min(walls),
         "wall_s": wall,
-        "compile_s": max(o["first_s"] - o["warm_s"] for o in outs),
+        "walls_s": walls,
+        "compile_s": max(o["first_s"] - min(o["warm_s"]) for o in outs),
         "converged": sum(o["converged"] for o in outs),
         "workers": outs,
     }
     _log(
         f"  {'2 cores: 2 pinned processes':28s} {v['fits_per_s']:8.1f} fits/s  wall "
-        f"{wall:7.2f} s  compile {v['compile_s']:6.1f} s  converged {v['converged']}/{n}"
+        f"{wall:7.2f} s  compile {v['compile_s']:6.1f} s  converged {v['converged']}/{n}  "
+        f"(median of {reps} runs; best {v['fits_per_s_best']:.1f} fits/s)"
     )
     return v
 
@@ -408,7 +426,7 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=
         t0 = time.perf_counter()
         jax.block_until_ready(lm_map(TH, JD, PR))
         first = time.perf_counter() - t0
-        t, res = _best(lambda lm_map=lm_map: jax.block_until_ready(lm_map(TH, JD, PR)), 1)
+        t, res = _best(lambda lm_map=lm_map: jax.block_until_ready(lm_map(TH, JD, PR)), 3)
         summarise(f"lax.map batch_size={bs}", t, max(first - t, 0.0), res, {"chunk": c})
 
     # vmapped lanes refilled from the queue as fits end (gaitfit.fit._lm_many)

@@ -21,8 +21,10 @@ Solver: a jitted Levenberg-Marquardt (:func:`_lm`) on normal equations that are 
 through the per-frame vector ``z`` (:func:`_normal_equations`); optimistix's
 Levenberg-Marquardt on the same residual is the alternative (``FitOptions(solver=
 "optimistix")``) and the cross-check.  Chosen by measurement (``benchmarks/fit.py``, same
-residual and start, one core): ours ~25-28x faster than optimistix LM, ~45-52x scipy's LM
-with a finite-difference Jacobian, ~20-24x scipy with a jitted ``jacfwd`` Jacobian.  A pseudo-Huber
+residual and start, one core): ours ~28-56x faster than optimistix LM, ~45-57x scipy's LM
+with a finite-difference Jacobian, ~20-26x scipy with a jitted ``jacfwd`` Jacobian.  Only
+the observed joints' kinematics and the parameters that move them enter the normal
+equations (a torso-marker fit does not pay for the limbs).  A pseudo-Huber
 robust loss after a first least-squares pass, and multi-start over the discrete
 ambiguities of 2D data.  Batches of same-shape fits: :func:`_lm_many`.
 
@@ -839,13 +841,15 @@ def _lm_many(theta0, data, prior, delta, max_steps, rtol, atol, lanes: int = 8):
     ``theta0``, ``data`` and ``prior``) by :func:`_lm` on ``lanes`` vmapped lanes that
     are refilled from the queue as soon as their fit ends.
 
-    A ``vmap`` of a whole fit runs until its slowest member converges (median 8 steps,
-    the slowest 30 in ``benchmarks/fit.py``; see also ``shared/anchors/fit_bench.out``),
-    while a sequential ``lax.map`` pays XLA's per-operation cost once per fit.  Here
-    every iteration advances all lanes by one LM step; a lane whose fit has converged
-    (or hit ``max_steps``) writes its result and loads the next problem, so lanes idle
-    only at the very end of the queue.  Returns ``(theta (N, ...), steps (N,),
-    converged (N,), cost (N,))``.
+    A ``vmap`` of a whole fit runs until its slowest member converges (see
+    ``shared/anchors/fit_bench.out``), while a sequential ``lax.map`` pays XLA's
+    per-operation cost once per fit.  Here every iteration advances all lanes by one LM
+    step; a lane whose fit has converged (or hit ``max_steps``) writes its result and
+    loads the next problem, so lanes idle only at the very end of the queue.  Returns
+    ``(theta (N, ...), steps (N,), converged (N,), cost (N,))``.  On one CPU core a
+    ``lax.map`` of :func:`_lm` is still ~10 % faster on the benchmark's torso-only trials
+    (median 5 steps, max 7 since the start follows the data); lanes pay where step
+    counts spread widely or on an accelerator.
     """
     x0s = jax.vmap(lambda th: ravel_pytree(th)[0])(theta0)
     _, unravel = ravel_pytree(jax.tree.map(lambda a: a[0], theta0))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import jax
@@ -12,7 +13,7 @@ from jax.flatten_util import ravel_pytree
 
 import gaitfit.fit as F
 from gaitfit import GaitfitError, Trajectory
-from gaitfit._kinematics import local_joints_and_jacobian
+from gaitfit._kinematics import live_columns, local_joints_and_jacobian
 from gaitfit.camera import Camera, project
 from gaitfit.model import joints_from_angles, synthesize
 from gaitfit.params import WalkerParams
@@ -51,6 +52,29 @@ def test_kinematic_jacobian_matches_autodiff():
     X, J = local_joints_and_jacobian(z)
     np.testing.assert_allclose(X, f(z), atol=1e-14)
     np.testing.assert_allclose(J, jax.jacfwd(f)(z), atol=1e-12)
+
+
+def test_kinematics_of_a_joint_subset_are_the_rows_of_the_full_ones():
+    # the normal equations build only the observed joints and the z columns that move
+    # them: those must be rows/columns of the full (autodiff-checked) Jacobian, and
+    # every column left out must be exactly zero for those joints
+    rng = np.random.default_rng(2)
+    z = jnp.asarray(
+        np.concatenate(
+            [rng.normal(scale=0.3, size=22), [0.9, 0.7], [0.77, 0.8, 0.59, 0.5], [0.6, 0.06]]
+        )
+    )
+    X, J = (np.asarray(a) for a in local_joints_and_jacobian(z))
+    subsets = [(1, 2, 7, 8), (11, 12), (0,), (5, 9), (3, 4, 5, 6), tuple(range(13))]
+    subsets += [tuple(sorted(rng.choice(13, size=k, replace=False))) for k in (2, 5, 8)]
+    for joints in subsets:
+        cols = live_columns(joints)
+        Xs, Js = local_joints_and_jacobian(z, joints, cols)
+        np.testing.assert_array_equal(np.asarray(Xs), X[list(joints)])
+        np.testing.assert_array_equal(np.asarray(Js), J[list(joints)][..., list(cols)])
+        dead = [c for c in range(30) if c not in cols]
+        assert not np.any(J[list(joints)][..., dead]), joints
+    assert live_columns((1, 2, 7, 8)) == (0, 1, 2, 3, 4, 5, 22, 23)
 
 
 @pytest.mark.parametrize("dim", [3, 2])
@@ -342,6 +366,38 @@ def test_optimistix_solver_agrees():
     b = F.fit(obs, options=F.FitOptions(solver="optimistix", max_steps=300))
     for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
         assert a.indices[k]["value"] == pytest.approx(b.indices[k]["value"], rel=2e-3)
+
+
+def test_start_follows_a_turning_tilted_torso_only_walk():
+    # the start of a 3D fit (before any iteration): the heading of a walker who turns by
+    # +60 deg starts turning the same way, the tilt of data recorded in a frame 35 deg off
+    # the nearest axis is taken from the body, and with torso markers only the gait phase
+    # comes from the shoulder-hip twist
+    p = pattern("1.10-4.00", torso_length=500.0)
+    p = dataclasses.replace(p, phase=0.3)
+    tr = synthesize(p, fps=30, cycles=3, units="mm")
+    pos, t = np.asarray(tr.positions), np.asarray(tr.times)
+    h = np.deg2rad(60.0) * t / t[-1]
+    Ry = np.zeros((h.size, 3, 3))  # the model's heading rotation about the vertical y
+    Ry[:, 0, 0], Ry[:, 0, 2], Ry[:, 1, 1] = np.cos(h), np.sin(h), 1.0
+    Ry[:, 2, 0], Ry[:, 2, 2] = -np.sin(h), np.cos(h)
+    ctr = pos.mean(1, keepdims=True)
+    turned = np.einsum("tij,tnj->tni", Ry, pos - ctr) + ctr
+    theta, data, *_ = F._setup_3d(tr.with_positions(turned), None, None, None, F.FitOptions())
+    heading = np.asarray(data["B"]) @ np.asarray(theta["heading"])
+    turn = np.rad2deg(np.polyfit(t, heading, 1)[0] * t[-1])  # the spline's mean rate
+    assert 45.0 < turn < 75.0, turn
+    # tilt: rotate the data 35 deg about the data's x axis (body up is data y)
+    a = np.deg2rad(35.0)
+    Rx = np.array([[1.0, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    theta, data, *_ = F._setup_3d(tr.with_positions(pos @ Rx.T), None, None, None, F.FitOptions())
+    up0 = np.asarray(data["R_align"]) @ np.asarray(F._tilt(*theta["tilt"])) @ [0.0, 1.0, 0.0]
+    true_up = Rx @ [0.0, 1.0, 0.0]
+    assert np.rad2deg(np.arccos(np.clip(up0 @ true_up, -1, 1))) < 6.0  # the walker's lean
+    torso = ("r_shoulder", "l_shoulder", "r_hip", "l_hip")
+    theta, *_ = F._setup_3d(tr.with_positions(pos @ Rx.T), torso, p.period_s, None, F.FitOptions())
+    d = (float(theta["phase"]) - 0.3 + 0.5) % 1.0 - 0.5
+    assert abs(d) < 0.05, float(theta["phase"])
 
 
 def test_lane_refilled_batch_matches_single_fits():
