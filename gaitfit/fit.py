@@ -436,7 +436,15 @@ def _predict_and_jac(theta, data):
 #: data, as every prior here) pulled them and, through the near-degenerate hip pitch
 #: (:func:`_hip_pitch_unidentified`), biased the hip pitch of rotated synthetic walkers
 #: by 2-6 stderr.
-_PRIOR_SD = {"limb": 30.0, "log_seg": 0.3, "head": 0.3, "osc": 0.3, "tilt": 3.0}
+_PRIOR_SD = {
+    "limb": 30.0,
+    "log_seg": 0.3,
+    "head": 0.3,
+    "osc": 0.3,
+    "tilt": 3.0,
+    "log_s": 0.5,
+    "log_h": 0.5,
+}
 
 
 def _prior_residuals(theta, prior):
@@ -446,7 +454,13 @@ def _prior_residuals(theta, prior):
     r_head = (theta["head"] - prior["head"]) / sd["head"]
     r_osc = theta["osc"].reshape(-1) / sd["osc"]
     r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
-    return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt])
+    r_wid = jnp.stack(
+        [
+            (theta["log_s"] - prior["log_s"]) / sd["log_s"],
+            (theta["log_h"] - prior["log_h"]) / sd["log_h"],
+        ]
+    )
+    return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid])
 
 
 def _pseudo_huber(r, delta):
@@ -691,10 +705,10 @@ def _add_prior(theta, prior, H, g):
     in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
     w, sd = prior["w"], _PRIOR_SD
     coef = {"limb": w * prior["limb_scale"] / sd["limb"]}
-    for k in ("log_seg", "head", "osc", "tilt"):
+    for k in ("log_seg", "head", "osc", "tilt", "log_s", "log_h"):
         if k in theta:
             coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
-    mean = {"limb": prior["limb"], "log_seg": prior["log_seg"], "head": prior["head"]}
+    mean = {k: prior[k] for k in ("limb", "log_seg", "head", "log_s", "log_h")}
     c_all, r_all = [], []
     for k in sorted(theta):
         v = jnp.reshape(theta[k], -1)
@@ -1145,11 +1159,12 @@ def _prepare_common(traj, joints, period_s, n_frames_cap=_MAX_FRAMES):
 
 
 def _motion_check(pos, valid, L0):
-    p = np.where(valid[..., None], pos, np.nan)
+    p = np.where(valid[..., None], pos, np.nan)[:, valid.any(0)]  # joints ever seen
     # relative joint motion (whole-body translation removed)
-    centre = np.nanmean(p, axis=1, keepdims=True)
-    rel = p - centre
-    sd = np.nanstd(rel, axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # frames with no joint
+        centre = np.nanmean(p, axis=1, keepdims=True)
+        sd = np.nanstd(p - centre, axis=0)
     if not np.any(np.isfinite(sd)) or np.nanmax(sd) < 0.01 * L0:
         raise GaitfitError(
             "the joints do not move relative to each other: the walker is standing still, "
@@ -1465,6 +1480,12 @@ def _prior(theta, weight, n_data):
         "limb_scale": np.asarray(limb_scale, dtype=float),
         "log_seg": np.asarray(theta["log_seg"], dtype=float),
         "head": np.asarray(theta["head"], dtype=float),
+        # the measured widths (or the defaults where a pair is never seen): holds the
+        # widths where no fitted joint pins them (legs only: s moves the joints only
+        # through Cm's height, which the path absorbs; the LM drifted along that valley
+        # for 200 steps); the data outweigh it wherever the shoulders and hips are seen
+        "log_s": np.asarray(theta["log_s"], dtype=float),
+        "log_h": np.asarray(theta["log_h"], dtype=float),
     }
 
 
