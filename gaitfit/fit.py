@@ -824,7 +824,7 @@ def _lm_iter(s, ne, rtol, atol):
     )
 
 
-@eqx.filter_jit
+@jax.jit
 def _lm(theta0, data, prior, delta, max_steps, rtol, atol):
     """Levenberg-Marquardt (Nielsen's damping update) on the analytic normal equations,
     with Cholesky solves of ``(J^T J + lambda diag(J^T J)) step = -J^T r``.
@@ -1103,10 +1103,11 @@ def _base_theta(period, phase, L0, s0, h0, seg0, n_harm):
 def _to_jnp(tree):
     def conv(x):
         x = np.asarray(x)
-        # device_put compiles nothing (jnp.asarray compiles a kernel per shape)
-        return jax.device_put(x if x.dtype.kind in "iu" else x.astype(float))
+        return x if x.dtype.kind in "iu" else x.astype(float)
 
-    return jax.tree.map(conv, tree)
+    # one device_put of the whole tree: compiles nothing (jnp.asarray compiles a kernel
+    # per shape) and dispatches once (per leaf it cost ~0.1 ms each, 26 leaves a fit)
+    return jax.device_put(jax.tree.map(conv, tree))
 
 
 def _measured_proportions(p, L0):

@@ -296,6 +296,10 @@ def test_ankles_only_uncertainty_grows_honestly():
     obs = _observe3d(p, fps=60, cycles=6, noise_mm=5.0, seed=5)
     full = F.fit(obs)
     ankles = F.fit(obs, joints=("r_ankle", "l_ankle", "r_knee", "l_knee"))
+    # the unseen shoulder width moves the legs only through Cm's height (which the path
+    # absorbs): without the weak width prior the LM drifted along it for 200 steps
+    assert ankles.converged and ankles.iterations < 60, ankles.iterations
+    assert not any("before converging" in w for w in ankles.warnings)
     assert ankles.indices["period_s"]["value"] == pytest.approx(float(p.period_s), rel=0.01)
     for k in ("cm", "torsion_ratio"):
         a, f = ankles.indices[k], full.indices[k]
