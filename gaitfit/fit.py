@@ -21,8 +21,8 @@ Solver: a jitted Levenberg-Marquardt (:func:`_lm`) on normal equations that are 
 through the per-frame vector ``z`` (:func:`_normal_equations`); optimistix's
 Levenberg-Marquardt on the same residual is the alternative (``FitOptions(solver=
 "optimistix")``) and the cross-check.  Chosen by measurement (``benchmarks/fit.py``, same
-residual and start, one core): ours ~28-56x faster than optimistix LM, ~45-57x scipy's LM
-with a finite-difference Jacobian, ~20-26x scipy with a jitted ``jacfwd`` Jacobian.  Only
+residual and start, one core): ours ~35-70x faster than optimistix LM, ~50-69x scipy's LM
+with a finite-difference Jacobian, ~24-34x scipy with a jitted ``jacfwd`` Jacobian.  Only
 the observed joints' kinematics and the parameters that move them enter the normal
 equations (a torso-marker fit does not pay for the limbs).  A pseudo-Huber
 robust loss after a first least-squares pass, and multi-start over the discrete
