@@ -327,6 +327,34 @@ def test_treadmill_and_narrow_hips():
     assert I["torsion_ratio"]["value"] == pytest.approx(float(p.torsion_ratio), rel=0.05)
 
 
+@pytest.mark.parametrize("name", ["1.10-4.00", "0.98-0.25"])
+def test_curved_walk(name):
+    # a walker turning 60 deg over 4 cycles about a vertical axis 1.5 m to the side (a
+    # rigid motion per frame, so the walk stays the thesis's walk): heading and Cm path
+    # are splines, the torso indices must not notice the turn
+    p = pattern(name, torso_length=500.0)
+    tr = synthesize(p, fps=30, cycles=4, units="mm")
+    pos, t = np.asarray(tr.positions), np.asarray(tr.times)
+    h = np.deg2rad(60.0) * t / t[-1]
+    Ry = np.zeros((h.size, 3, 3))
+    Ry[:, 0, 0], Ry[:, 0, 2], Ry[:, 1, 1] = np.cos(h), np.sin(h), 1.0
+    Ry[:, 2, 0], Ry[:, 2, 2] = -np.sin(h), np.cos(h)
+    Q = pos[0].mean(0) + np.array([0.0, 0.0, -1500.0])
+    rng = np.random.default_rng(4)
+    pos = np.einsum("tij,tnj->tni", Ry, pos - Q) + Q
+    pos = pos @ _rot(rng).T + rng.normal(scale=5.0 / np.sqrt(3), size=pos.shape)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = F.fit(tr.with_positions(pos))
+    assert res.converged
+    assert not [w for w in caught if "correlated in time" in str(w.message)]  # no misfit
+    I = res.indices
+    assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
+    tr_ = I["torsion_ratio"]
+    assert abs(tr_["value"] - float(p.torsion_ratio)) < 3 * tr_["stderr"]
+    assert tr_["value"] == pytest.approx(float(p.torsion_ratio), rel=0.1)
+
+
 def _walker_traj(**kw):
     tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=3)
     return tr
