@@ -78,6 +78,8 @@ class FitOptions:
         max_steps: Levenberg-Marquardt iteration cap per stage.
         knot_cycles: B-spline knot spacing of the path and heading, in gait cycles.
         max_knot_intervals: cap on the number of spline intervals (long recordings).
+            A 3D walker whose heading turns more than 10 deg per cycle gets knots every
+            cycle (at most) and twice the cap (``_knot_intervals``).
         prior_weight: strength of the weak priors on limb/segment parameters.
         n_harmonics: limb Fourier harmonics fitted (<= 3).
     """
@@ -1292,6 +1294,29 @@ def _data_arrays(pos, valid, times, B, L0) -> dict:
     }
 
 
+def _turn_per_cycle(times, ang, ok, period) -> float:
+    """Mean heading change per gait cycle (degrees, absolute) from the per-frame heading
+    ``ang`` (radians, unwrapped): the slope of a straight line through it."""
+    if ok.sum() < 4 or np.ptp(times[ok]) <= 0:
+        return 0.0
+    return abs(math.degrees(float(np.polyfit(times[ok], ang[ok], 1)[0]) * period))
+
+
+#: mean heading change (deg per cycle) above which the path and heading splines get knots
+#: every cycle (at most twice ``max_knot_intervals``): a walker turning 120 deg in 4
+#: cycles left an 8 mm RMS misfit (5 mm noise) with knots every 2 cycles, none with 1.
+#: The real files turn 0-8.5 deg per cycle and keep the default spacing.
+_TURNING_DEG_PER_CYCLE = 10.0
+
+
+def _knot_intervals(dur, period, turn_deg, opts) -> int:
+    """Number of B-spline intervals of the path and heading (3D)."""
+    kc, cap = opts.knot_cycles, opts.max_knot_intervals
+    if turn_deg > _TURNING_DEG_PER_CYCLE:
+        kc, cap = min(kc, 1.0), 2 * cap
+    return max(1, min(cap, int(math.ceil(dur / (kc * period)))))
+
+
 def _tilt_np(ax, az) -> np.ndarray:
     """:func:`_tilt` in numpy (set-up code compiles nothing)."""
     cx, sx, cz, sz = math.cos(ax), math.sin(ax), math.cos(az), math.sin(az)
@@ -1366,11 +1391,11 @@ def _setup_3d(traj, joints, period_s, up, opts):
     # (the sign was flipped before 2026-12: the start mirrored a turning walk's heading)
     lat_h = lat_t @ M0  # body axes
     ang = np.arctan2(lat_h[:, 0], lat_h[:, 2])
-    ang = np.unwrap(np.where(np.isfinite(ang), ang, 0.0))
+    okh = np.isfinite(ang)
+    ang = np.unwrap(np.where(okh, ang, 0.0))
     dur = float(times[-1] - times[0])
-    n_int = max(1, min(opts.max_knot_intervals, int(math.ceil(dur / (opts.knot_cycles * period)))))
+    n_int = _knot_intervals(dur, period, _turn_per_cycle(times, ang, okh, period), opts)
     B = _bspline_basis(times, n_int)
-    okh = np.all(np.isfinite(lat_h), -1)
     # smooth heading over one cycle before fitting the spline (the yaw wobble averages out)
     hc, *_ = (
         np.linalg.lstsq(B[okh], ang[okh], rcond=None)

@@ -327,15 +327,16 @@ def test_treadmill_and_narrow_hips():
     assert I["torsion_ratio"]["value"] == pytest.approx(float(p.torsion_ratio), rel=0.05)
 
 
-@pytest.mark.parametrize("name", ["1.10-4.00", "0.98-0.25"])
-def test_curved_walk(name):
-    # a walker turning 60 deg over 4 cycles about a vertical axis 1.5 m to the side (a
-    # rigid motion per frame, so the walk stays the thesis's walk): heading and Cm path
-    # are splines, the torso indices must not notice the turn
+@pytest.mark.parametrize("name,turn", [("1.10-4.00", 60.0), ("0.98-0.25", 120.0)])
+def test_curved_walk(name, turn):
+    # a walker turning over 4 cycles about a vertical axis 1.5 m to the side (a rigid
+    # motion per frame, so the walk stays the thesis's walk): heading and Cm path are
+    # splines (knots every cycle above 10 deg per cycle: at 120 deg the default 2-cycle
+    # spacing left an 8 mm misfit against 5 mm noise), the torso indices must not notice
     p = pattern(name, torso_length=500.0)
     tr = synthesize(p, fps=30, cycles=4, units="mm")
     pos, t = np.asarray(tr.positions), np.asarray(tr.times)
-    h = np.deg2rad(60.0) * t / t[-1]
+    h = np.deg2rad(turn) * t / t[-1]
     Ry = np.zeros((h.size, 3, 3))
     Ry[:, 0, 0], Ry[:, 0, 2], Ry[:, 1, 1] = np.cos(h), np.sin(h), 1.0
     Ry[:, 2, 0], Ry[:, 2, 2] = -np.sin(h), np.cos(h)
@@ -348,6 +349,7 @@ def test_curved_walk(name):
         res = F.fit(tr.with_positions(pos))
     assert res.converged
     assert not [w for w in caught if "correlated in time" in str(w.message)]  # no misfit
+    assert res.to_json()["fit"]["rms_residual"] < 5.5  # 5 mm 3D RMS noise
     I = res.indices
     assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
     tr_ = I["torsion_ratio"]
