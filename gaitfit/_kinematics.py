@@ -11,8 +11,10 @@ CPU, so this module writes the Jacobian down: for a joint ``p`` carried by a rot
 
 from __future__ import annotations
 
+import functools
 from collections import defaultdict
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -38,30 +40,23 @@ _HEAD, _RSHO, _LSHO, _RELB, _LELB, _RWRI, _LWRI = range(7)
 _RHIP, _LHIP, _RKNE, _LKNE, _RANK, _LANK = range(7, 13)
 ALL_JOINTS = tuple(range(13))
 
-#: local z columns that move each joint (structural non-zeros of the Jacobian): the
-#: shoulder angles move the upper body, the hip angles the lower body, a limb segment's
-#: angles its distal joints, s and h every joint (through Cm), a segment length the joints
-#: below it, the head offsets the head.
-_MOVES = {
-    _HEAD: (0, 1, 2, 22, 23, 28, 29),
-    _RSHO: (0, 1, 2, 22, 23),
-    _LSHO: (0, 1, 2, 22, 23),
-    _RELB: (0, 1, 2, 6, 7, 22, 23, 26),
-    _LELB: (0, 1, 2, 10, 11, 22, 23, 26),
-    _RWRI: (0, 1, 2, 6, 7, 8, 9, 22, 23, 26, 27),
-    _LWRI: (0, 1, 2, 10, 11, 12, 13, 22, 23, 26, 27),
-    _RHIP: (3, 4, 5, 22, 23),
-    _LHIP: (3, 4, 5, 22, 23),
-    _RKNE: (3, 4, 5, 14, 15, 22, 23, 24),
-    _LKNE: (3, 4, 5, 18, 19, 22, 23, 24),
-    _RANK: (3, 4, 5, 14, 15, 16, 17, 22, 23, 24, 25),
-    _LANK: (3, 4, 5, 18, 19, 20, 21, 22, 23, 24, 25),
-}
 
-
+@functools.cache
 def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
-    """The local z columns (of ``0..29``) that move any of ``joints`` (sorted)."""
-    return tuple(sorted({c for j in joints for c in _MOVES[j]}))
+    """The local z columns (of ``0..29``) that move any of ``joints`` (sorted): the
+    structural non-zeros of the Jacobian, read off the columns that
+    :func:`local_joints_and_jacobian` writes for them (one abstract trace per joint set,
+    no kernel compiled)."""
+    joints = tuple(joints)
+    found: set[int] = set()
+
+    def trace(z):
+        _, D = _joints_and_columns(z, joints)
+        found.update(c for j in joints for c in D[j])
+        return z
+
+    jax.eval_shape(trace, jax.ShapeDtypeStruct((NZ_LOCAL,), np.float32))
+    return tuple(sorted(found))
 
 
 def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
@@ -77,6 +72,16 @@ def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
     """
     cols = tuple(range(NZ_LOCAL)) if cols is None else tuple(cols)
     joints = tuple(joints)
+    X, D = _joints_and_columns(z, joints)
+    z3 = jnp.zeros(3, dtype=z.dtype)
+    Xs = jnp.stack([X[j] for j in joints])
+    J = jnp.stack([jnp.stack([D[j].get(c, z3) for c in cols], -1) for j in joints])
+    return Xs, J
+
+
+def _joints_and_columns(z, joints):
+    """``X[joint]`` (3,) and ``D[joint][column]`` (3,), ``d X[joint] / d z[column]``, for
+    the joints that ``joints`` need (a column a joint lacks is zero)."""
     s_w, h_w = z[22], z[23]
     S = s_w + h_w
     t_s, t_h = s_w / S, h_w / S
@@ -181,7 +186,4 @@ def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
     chain(upper, _LSHO, _LELB, _LWRI, 2, L_hum, L_uln, 26, 27)
     chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25)
     chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25)
-    z3 = jnp.zeros(3, dtype=z.dtype)
-    Xs = jnp.stack([X[j] for j in joints])
-    J = jnp.stack([jnp.stack([D[j].get(c, z3) for c in cols], -1) for j in joints])
-    return Xs, J
+    return X, D

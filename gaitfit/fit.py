@@ -382,21 +382,9 @@ def _predict_and_jac(theta, data):
     Z = _frame_z(theta, data, dim)
     y, Jz = jax.vmap(lambda z: world(z, data["R_align"]))(Z)  # (T,13,D), (T,13,D,nz)
     d2r = jnp.pi / 180.0
-    phi, basis, dbasis, b4, db4 = _phase_terms(theta, t)
+    phi, basis, _, b4, _ = _phase_terms(theta, t)
     sn, cs = jnp.sin(_TWO_PI * phi), jnp.cos(_TWO_PI * phi)
-    dsn, dcs = _TWO_PI * cs, -_TWO_PI * sn
-    rs, rh = theta["rot_s"], theta["rot_h"]
-    # d z / d phi (T, nz): torso angles, limb angles, oscillation
-    nz = Z.shape[1]
-    dzdphi = jnp.zeros((t.shape[0], nz))
-    dzdphi = dzdphi.at[:, 0:3].set(
-        d2r * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, rs[2] * 2 * sn * dsn], -1)
-    )
-    dzdphi = dzdphi.at[:, 3:5].set(d2r * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1))
-    c = theta["limb"].reshape(16, -1)
-    dzdphi = dzdphi.at[:, 6:22].set(d2r * (dbasis @ c.T))
-    dzdphi = dzdphi.at[:, 30:33].set(db4 @ theta["osc"].T)
-    J_phi = jnp.einsum("tjdk,tk->tjd", Jz, dzdphi)
+    J_phi = jnp.einsum("tjdk,tk->tjd", Jz, _dz_dphi(theta, data, Z.shape[1]))
     T_per = jnp.exp(theta["log_T"])
     B = data["B"]
     blocks = {}
@@ -1347,7 +1335,8 @@ def _setup_3d(traj, joints, period_s, up, opts):
     p = np.where(valid[..., None], pos, np.nan)
     # the vertical from every joint in the file, even when fitting a subset (ankles only)
     full = np.asarray(traj.positions, float)
-    u = up_vector(full if full.shape[0] == p.shape[0] else p, up)
+    body = full if full.shape[0] == p.shape[0] else p
+    u = up_vector(body, up)
     # torso length and lateral direction
     ms, mh = _mid(p, "r_shoulder", "l_shoulder"), _mid(p, "r_hip", "l_hip")
     L0 = _body_size(p)
@@ -1379,7 +1368,7 @@ def _setup_3d(traj, joints, period_s, up, opts):
     r0 = r0 / np.linalg.norm(r0)
     f0 = np.cross(u, r0)
     R_align = np.stack([f0, u, r0], -1)  # columns: body x, y, z in data axes
-    tilt0 = _init_tilt(full if full.shape[0] == p.shape[0] else p, R_align)
+    tilt0 = _init_tilt(body, R_align)
     M0 = R_align @ _tilt_np(*tilt0)  # the tilted body axes at the start
 
     def fwd_of(v):

@@ -36,42 +36,44 @@ def _observe3d(params, *, fps, cycles, noise_mm, seed):
     return tr.with_positions(pos)
 
 
-def test_kinematic_jacobian_matches_autodiff():
-    rng = np.random.default_rng(1)
-    z = jnp.asarray(
+def _random_local_z(seed):
+    rng = np.random.default_rng(seed)
+    return jnp.asarray(
         np.concatenate(
             [rng.normal(scale=0.3, size=22), [0.9, 0.7], [0.77, 0.8, 0.59, 0.5], [0.6, 0.06]]
         )
     )
 
-    def f(z):
-        return joints_from_angles(
-            z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2), z[24:28], z[28:30]
-        )
 
+def _model_joints(z):
+    """gaitfit.model's joints as a function of the local z vector (the autodiff side)."""
+    return joints_from_angles(
+        z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2), z[24:28], z[28:30]
+    )
+
+
+def test_kinematic_jacobian_matches_autodiff():
+    z = _random_local_z(1)
     X, J = local_joints_and_jacobian(z)
-    np.testing.assert_allclose(X, f(z), atol=1e-14)
-    np.testing.assert_allclose(J, jax.jacfwd(f)(z), atol=1e-12)
+    np.testing.assert_allclose(X, _model_joints(z), atol=1e-14)
+    np.testing.assert_allclose(J, jax.jacfwd(_model_joints)(z), atol=1e-12)
 
 
 def test_kinematics_of_a_joint_subset_are_the_rows_of_the_full_ones():
     # the normal equations build only the observed joints and the z columns that move
-    # them: those must be rows/columns of the full (autodiff-checked) Jacobian, and
-    # every column left out must be exactly zero for those joints
+    # them: those must be rows/columns of the model's autodiff Jacobian, and every
+    # column left out must be exactly zero there for those joints
     rng = np.random.default_rng(2)
-    z = jnp.asarray(
-        np.concatenate(
-            [rng.normal(scale=0.3, size=22), [0.9, 0.7], [0.77, 0.8, 0.59, 0.5], [0.6, 0.06]]
-        )
-    )
-    X, J = (np.asarray(a) for a in local_joints_and_jacobian(z))
+    z = _random_local_z(2)
+    X = np.asarray(_model_joints(z))
+    J = np.asarray(jax.jacfwd(_model_joints)(z))
     subsets = [(1, 2, 7, 8), (11, 12), (0,), (5, 9), (3, 4, 5, 6), tuple(range(13))]
     subsets += [tuple(sorted(rng.choice(13, size=k, replace=False))) for k in (2, 5, 8)]
     for joints in subsets:
         cols = live_columns(joints)
         Xs, Js = local_joints_and_jacobian(z, joints, cols)
-        np.testing.assert_array_equal(np.asarray(Xs), X[list(joints)])
-        np.testing.assert_array_equal(np.asarray(Js), J[list(joints)][..., list(cols)])
+        np.testing.assert_allclose(np.asarray(Xs), X[list(joints)], atol=1e-14)
+        np.testing.assert_allclose(np.asarray(Js), J[list(joints)][..., list(cols)], atol=1e-12)
         dead = [c for c in range(30) if c not in cols]
         assert not np.any(J[list(joints)][..., dead]), joints
     assert live_columns((1, 2, 7, 8)) == (0, 1, 2, 3, 4, 5, 22, 23)
