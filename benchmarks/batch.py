@@ -41,7 +41,7 @@ PATTERNS = [
 _COMPILE_PROBE = """
 import json, sys, time
 t0 = time.perf_counter()
-from gaitfit.batch import _analyze_one
+from gaitfit.app.batch import _analyze_one
 t1 = time.perf_counter()
 r = _analyze_one(sys.argv[1]); t2 = time.perf_counter()
 assert "error" not in r, r
@@ -52,8 +52,8 @@ print(json.dumps({"import_s": t1 - t0, "first_fit_s": t2 - t1, "warm_fit_s": t3 
 
 def _make_files(folder: Path, n: int) -> list[str]:
     from gaitfit import io
-    from gaitfit.model import synthesize
-    from gaitfit.patterns import pattern
+    from gaitfit.model.patterns import pattern
+    from gaitfit.model.walker import synthesize
 
     folder.mkdir(parents=True, exist_ok=True)
     trajs = {p: synthesize(pattern(p), fps=30.0, cycles=2.0) for p in PATTERNS}
@@ -84,7 +84,7 @@ def _compile_time(files: list[str], env: dict) -> dict:
 
 def _warm(files: list[str]) -> None:
     """On a worker: one fit of each pattern, so the timed batch traces nothing."""
-    from gaitfit.batch import _analyze_one
+    from gaitfit.app.batch import _analyze_one
 
     for f in files:
         _analyze_one(f)
@@ -97,7 +97,7 @@ def _cpu() -> float:
 
 def _run(files: list[str], n_workers: int, out: Path) -> dict:
     """Start a LocalCluster, warm its workers, time run_batch over ``files``."""
-    from gaitfit.batch import _client, _quiet_dask, run_batch
+    from gaitfit.app.batch import _client, _quiet_dask, run_batch
 
     t0 = time.perf_counter()
     with _quiet_dask(), _client(None, n_workers, n_workers) as client:
@@ -145,7 +145,7 @@ def main(argv=None) -> int:
         work = Path(args.dir or stack.enter_context(tempfile.TemporaryDirectory()))
         cache = work / f"jax-cache-{os.getpid()}"  # fresh: the compile time is cold
         os.environ["GAITFIT_CACHE_DIR"] = str(cache)
-        from gaitfit.batch import worker_env
+        from gaitfit.app.batch import worker_env
 
         env = {**os.environ, **worker_env()}
         t = time.perf_counter()

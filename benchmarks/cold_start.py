@@ -6,7 +6,7 @@ faster on the second run through the persistent compilation cache).
 
 Each run is a fresh process (``python -m gaitfit analyze FILE``) with its own empty
 cache directory (``GAITFIT_CACHE_DIR``): run 1 compiles everything and fills the cache,
-run 2 reads it.  As a same-run baseline, ``python -c "import gaitfit.cli"`` times the
+run 2 reads it.  As a same-run baseline, ``python -c "import gaitfit.app.cli"`` times the
 imports alone.  Reported: wall seconds of each run, the import time, the run-2 / run-1
 ratio, and the load average (the machine may be shared: compare runs of one call).
 """
@@ -48,7 +48,9 @@ def main(argv=None):
     load0 = list(os.getloadavg())
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "GAITFIT_CACHE_DIR": cache}
-        t_import = min(_timed([sys.executable, "-c", "import gaitfit.cli"], env) for _ in range(2))
+        t_import = min(
+            _timed([sys.executable, "-c", "import gaitfit.app.cli"], env) for _ in range(2)
+        )
         cmd = [sys.executable, "-m", "gaitfit", "analyze", rel]
         cold = _timed(cmd, env)
         warm = [_timed(cmd, env) for _ in range(a.runs)]

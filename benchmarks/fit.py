@@ -1,4 +1,4 @@
-"""Fitter benchmark: our jitted Levenberg-Marquardt (``gaitfit.fit._lm``) against scipy
+"""Fitter benchmark: our jitted Levenberg-Marquardt (``gaitfit.fitting.fitter._lm``) against scipy
 ``least_squares(method="lm")`` (finite-difference and ``jax.jacfwd`` Jacobians) and
 optimistix's Levenberg-Marquardt on the same residual, plus batch throughput.
 
@@ -6,7 +6,7 @@ optimistix's Levenberg-Marquardt on the same residual, plus batch throughput.
     python benchmarks/fit.py --quick --json  # 2 cycles at 30 fps, 200-trial batch
 
 1. Single fit: a 3D walker (pattern 1.10-4.00, torso 500 mm, 5 mm 3D RMS noise, random
-   rigid pose), prepared as :func:`gaitfit.fit.fit` does (``_setup_3d``, ``_prior``) but
+   rigid pose), prepared as :func:`gaitfit.fitting.fitter.fit` does (``_setup_3d``, ``_prior``) but
    *without* the frame/knot padding of ``_pad_data``, so that the finite-difference
    Jacobian is not charged for the dead padded knots (``--padded`` also times ``_lm`` on
    the padded problem, as ``fit`` runs it).  Every solver starts at the same ``x0`` and
@@ -65,9 +65,9 @@ import numpy as np  # noqa: E402
 from jax.flatten_util import ravel_pytree  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
-import gaitfit.fit as F  # noqa: E402
-from gaitfit.model import synthesize  # noqa: E402
-from gaitfit.patterns import PATTERNS, pattern  # noqa: E402
+import gaitfit.fitting.fitter as F  # noqa: E402
+from gaitfit.model.patterns import PATTERNS, pattern  # noqa: E402
+from gaitfit.model.walker import synthesize  # noqa: E402
 
 warnings.simplefilter("ignore")
 
@@ -93,7 +93,7 @@ def _observe(params, times, noise_mm, rng):
 
 
 def _prepare(traj, *, joints=None, period_s=None, opts=None, pad=False):
-    """The problem as :func:`gaitfit.fit.fit` builds it (3D, one start)."""
+    """The problem as :func:`gaitfit.fitting.fitter.fit` builds it (3D, one start)."""
     opts = opts or F.FitOptions()
     theta, data, _, _ = F._setup_3d(traj, joints, period_s, None, opts)
     if pad:
@@ -429,7 +429,7 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=
         t, res = _best(lambda lm_map=lm_map: jax.block_until_ready(lm_map(TH, JD, PR)), 3)
         summarise(f"lax.map batch_size={bs}", t, max(first - t, 0.0), res, {"chunk": c})
 
-    # vmapped lanes refilled from the queue as fits end (gaitfit.fit._lm_many)
+    # vmapped lanes refilled from the queue as fits end (gaitfit.fitting.fitter._lm_many)
     for L in lanes:
 
         def run_l(L=L):

@@ -1,4 +1,4 @@
-"""Forward-model benchmark: compile and warm time of :func:`gaitfit.model.positions`.
+"""Forward-model benchmark: compile and warm time of :func:`gaitfit.model.walker.positions`.
 
     python benchmarks/model.py
     python benchmarks/model.py --quick --json
@@ -30,8 +30,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from gaitfit.model import positions, positions_at_phase, sample_times
-from gaitfit.patterns import pattern
+from gaitfit.model.patterns import pattern
+from gaitfit.model.walker import positions, positions_at_phase, sample_times
 
 
 def _log(*a):

@@ -1,8 +1,8 @@
-"""Tracking benchmark: gaitfit.track vs trackpy and cv2, same frames, same run.
+"""Tracking benchmark: gaitfit.video.track vs trackpy and cv2, same frames, same run.
 
 1. Detection on 640x480 frames of 13 Gaussian dots (sigma 2 px; the setting of
    shared/anchors/detect_bench.py): RMS radial error (Hungarian match, 3 px gate) and
-   ms/frame of gaitfit.track.detect, trackpy.locate (numba engine) and
+   ms/frame of gaitfit.video.track.detect, trackpy.locate (numba engine) and
    cv2.SimpleBlobDetector, with the Cramer-Rao bound; ratios.
 2. A 1000-frame walker (45 deg, Cutting occlusion schedule): our tracklets and labelled
    tracks vs trackpy.link (search_range 45, memory 5) on the same detections; label
@@ -32,11 +32,11 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.optimize import linear_sum_assignment  # noqa: E402
 
-from gaitfit.camera import Camera  # noqa: E402
-from gaitfit.model import synthesize  # noqa: E402
-from gaitfit.patterns import pattern  # noqa: E402
-from gaitfit.render import render_truth, render_video  # noqa: E402
-from gaitfit.track import detect, read_frames, track_frames  # noqa: E402
+from gaitfit.model.camera import Camera  # noqa: E402
+from gaitfit.model.patterns import pattern  # noqa: E402
+from gaitfit.model.walker import synthesize  # noqa: E402
+from gaitfit.video.render import render_truth, render_video  # noqa: E402
+from gaitfit.video.track import detect, read_frames, track_frames  # noqa: E402
 
 warnings.filterwarnings("ignore")
 cv2.setNumThreads(1)
@@ -90,7 +90,7 @@ def bench_detectors(nframes):
         sbd = cv2.SimpleBlobDetector_create(p)
         mm = 0.3 * 2 * np.pi * SIG**2 * amp
         dets = {
-            "gaitfit.track.detect": lambda im: detect(im),
+            "gaitfit.video.track.detect": lambda im: detect(im),
             "trackpy.locate (numba)": lambda im, mm=mm: tp.locate(
                 im, diameter=9, minmass=mm, separation=9, engine="numba"
             )[["x", "y"]].to_numpy(),
@@ -244,7 +244,7 @@ def main(argv=None):
                 f"{cond:11s} {name:26s} {d['ms']:8.2f} {d['rms']:7.3f} {ratio:6.2f} "
                 f"{d['miss']:6.2f} {d['fp']:5.2f}"
             )
-        ours = r["detectors"]["gaitfit.track.detect"]
+        ours = r["detectors"]["gaitfit.video.track.detect"]
         for other in ("trackpy.locate (numba)", "cv2.SimpleBlobDetector"):
             o = r["detectors"][other]
             print(

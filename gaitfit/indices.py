@@ -10,12 +10,14 @@ vector, or ``None`` = the coordinate axis nearest to ankles->head).  Angles foll
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
+from .core.bodyframe import estimate_period, up_vector
+from .core.bodyframe import positions_array as _pos
+from .core.rotations import rotation_matrix_np
+from .core.trajectory import JOINT_INDEX, Trajectory
 from .errors import GaitfitError
-from .trajectory import JOINT_INDEX, Trajectory
 
 __all__ = [
     "cm_from_widths",
@@ -36,15 +38,6 @@ _RS, _LS = JOINT_INDEX["r_shoulder"], JOINT_INDEX["l_shoulder"]
 _RH, _LH = JOINT_INDEX["r_hip"], JOINT_INDEX["l_hip"]
 _RA, _LA = JOINT_INDEX["r_ankle"], JOINT_INDEX["l_ankle"]
 _HEAD = JOINT_INDEX["head"]
-
-
-def _pos(data) -> np.ndarray:
-    if isinstance(data, Trajectory):
-        data = data.canonical().positions
-    p = np.asarray(data, dtype=float)
-    if p.ndim != 3 or p.shape[1] != 13:
-        raise GaitfitError(f"expected positions (frames, 13, dim), got shape {p.shape}")
-    return p
 
 
 # ---- Formula (1) ----------------------------------------------------------------------
@@ -164,151 +157,6 @@ def shoulder_hip_ratio(data) -> float:
     return float(np.mean(s) / np.mean(h))
 
 
-# ---- frame helpers ------------------------------------------------------------------------
-def up_vector(data, up=None) -> np.ndarray:
-    """Unit up vector: ``up`` as axis index or vector, or the signed coordinate axis nearest
-    to the mean ankle->head direction."""
-    p = _pos(data)
-    dim = p.shape[2]
-    if up is not None:
-        if np.ndim(up) == 0:
-            v = np.zeros(dim)
-            v[int(up)] = 1.0
-            return v
-        v = np.asarray(up, float)
-        return v / np.linalg.norm(v)
-    d = _body_axis(p)
-    k = int(np.argmax(np.abs(d)))
-    v = np.zeros(dim)
-    v[k] = np.sign(d[k])
-    return v
-
-
-def _body_axis(data) -> np.ndarray:
-    """Mean ankle->head vector (data units; not normalised), or its fallbacks for
-    partial joint sets: head above the hips, knees above the ankles, shoulders above
-    the wrists, hips above the knees.  The unsnapped direction behind :func:`up_vector`.
-    """
-    p = _pos(data)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        d = np.nanmean(p[:, _HEAD] - 0.5 * (p[:, _RA] + p[:, _LA]), axis=0)
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        # fallbacks for partial joint sets: head above the hips, knees above the ankles,
-        # wrists below the shoulders
-        for upper, lower in (
-            ((_HEAD,), (_RH, _LH)),
-            ((JOINT_INDEX["r_knee"], JOINT_INDEX["l_knee"]), (_RA, _LA)),
-            ((_RS, _LS), (JOINT_INDEX["r_wrist"], JOINT_INDEX["l_wrist"])),
-            ((_RH, _LH), (JOINT_INDEX["r_knee"], JOINT_INDEX["l_knee"])),
-        ):
-            if np.all(np.isfinite(d)):
-                break
-            a = np.nanmean(p[:, list(upper)], axis=1)
-            b = np.nanmean(p[:, list(lower)], axis=1)
-            d = np.nanmean(a - b, axis=0)
-    if not np.all(np.isfinite(d)):
-        raise GaitfitError(
-            "cannot find the up direction from these joints; pass the vertical axis (up=)"
-        )
-    return d
-
-
-def _forward_separation(p, sep):
-    """Ankle separation along each frame's own forward direction (3D with shoulders or
-    hips), so that a walker who turns keeps one periodic signal; ``None`` otherwise."""
-    if p.shape[2] != 3 or not np.nanstd(p[..., 2]) > 0:
-        return None
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        try:
-            u = up_vector(p)
-        except GaitfitError:
-            return None
-        lat = []
-        for a, b in ((_RS, _LS), (_RH, _LH)):
-            v = p[:, a] - p[:, b]
-            v = v - (v @ u)[:, None] * u
-            lat.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
-        lat = np.nanmean(np.stack(lat), 0)
-        mean = np.nanmean(lat, axis=0)
-        if not np.all(np.isfinite(mean)):
-            return None
-        lat = np.where(np.all(np.isfinite(lat), -1, keepdims=True), lat, mean)
-        n = np.linalg.norm(lat, axis=-1, keepdims=True)
-        fwd = np.cross(u, lat / np.where(n > 1e-9, n, np.nan))
-        sig = np.sum(sep * fwd, -1)
-    return sig if np.isfinite(sig).sum() > 8 else None
-
-
-def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s: float = 3.0):
-    """Gait period (s) by autocorrelation of the ankle separation (one cycle = right foot
-    forward, left forward, right forward), refined by parabolic interpolation."""
-    if isinstance(data, Trajectory):
-        fps = data.fps if fps is None else fps
-    if fps is None:
-        raise GaitfitError("estimate_period needs fps")
-    p = _pos(data)
-    sep = p[:, _RA] - p[:, _LA]
-    # the component of the ankle separation with the largest variance (the forward one)
-    var = np.nanvar(sep, axis=0)
-    if not np.any(np.isfinite(var)):
-        # fall back: wrists, knees
-        raise GaitfitError("cannot estimate the gait period: the ankles are never both seen")
-    sig = _forward_separation(p, sep)
-    if sig is None:
-        sig = sep[:, int(np.nanargmax(var))]
-    ok = np.isfinite(sig)
-    x = np.where(ok, sig - np.nanmean(sig), 0.0)
-    n = x.size
-    lo, hi = int(max(2, math.floor(min_s * fps))), int(min(n - 2, math.ceil(max_s * fps)))
-    if hi <= lo + 2:
-        raise GaitfitError(
-            f"recording too short ({n / fps:.2f} s) to find a gait cycle; need at least "
-            f"{2 * min_s:.1f} s of walking"
-        )
-    m = ok.astype(float)
-    ac = np.array(
-        [
-            np.sum(x[: n - L] * x[L:]) / max(np.sum(m[: n - L] * m[L:]), 1.0)
-            for L in range(0, hi + 2)
-        ]
-    )
-    if ac[0] <= 0:
-        raise GaitfitError("the ankles do not move: no gait cycle (is the walker standing still?)")
-    ac = ac / ac[0]
-    seg = ac[lo : hi + 1]
-    # first strong local maximum
-    peaks = [i for i in range(1, len(seg) - 1) if seg[i] >= seg[i - 1] and seg[i] > seg[i + 1]]
-    peaks = [i for i in peaks if seg[i] > 0.3]
-    if not peaks:
-        raise GaitfitError("no periodic gait found in the ankle motion (fewer than one cycle?)")
-    i = peaks[0]
-    y0, y1, y2 = seg[i - 1], seg[i], seg[i + 1]
-    den = y0 - 2 * y1 + y2
-    off = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-    return float((lo + i + off) / fps)
-
-
-def _rotation_matrix_np(roll, yaw, pitch):
-    """numpy version of model.torso_rotation, batched over leading dims."""
-    cr, sr = np.cos(-roll), np.sin(-roll)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    cp, sp = np.cos(-pitch), np.sin(-pitch)
-    o, z = np.ones_like(roll), np.zeros_like(roll)
-    Ry = np.stack(
-        [np.stack([cy, z, sy], -1), np.stack([z, o, z], -1), np.stack([-sy, z, cy], -1)], -2
-    )
-    Rx = np.stack(
-        [np.stack([o, z, z], -1), np.stack([z, cr, -sr], -1), np.stack([z, sr, cr], -1)], -2
-    )
-    Rz = np.stack(
-        [np.stack([cp, -sp, z], -1), np.stack([sp, cp, z], -1), np.stack([z, z, o], -1)], -2
-    )
-    return Ry @ Rx @ Rz
-
-
 def rotation_series(data, *, up=None) -> dict:
     """Per-frame anatomical angles (degrees) of the shoulders and hips.
 
@@ -354,10 +202,10 @@ def rotation_series(data, *, up=None) -> dict:
     T0 = T.copy()
     step = np.zeros((len(D), 3))
     for _ in range(30):
-        us = _rotation_matrix_np(np.nan_to_num(rls), ys, ps) @ ey
-        uh = _rotation_matrix_np(np.nan_to_num(rlh), yh, ph) @ ey
-        dus = (_rotation_matrix_np(np.nan_to_num(rls), ys, ps + eps) @ ey - us) / eps
-        duh = (_rotation_matrix_np(np.nan_to_num(rlh), yh, ph + eps) @ ey - uh) / eps
+        us = rotation_matrix_np(np.nan_to_num(rls), ys, ps) @ ey
+        uh = rotation_matrix_np(np.nan_to_num(rlh), yh, ph) @ ey
+        dus = (rotation_matrix_np(np.nan_to_num(rls), ys, ps + eps) @ ey - us) / eps
+        duh = (rotation_matrix_np(np.nan_to_num(rlh), yh, ph + eps) @ ey - uh) / eps
         g = cc[:, None] * us + (1 - cc[:, None]) * uh
         f = T[:, None] * g - DD
         J = np.stack([T[:, None] * cc[:, None] * dus, T[:, None] * (1 - cc[:, None]) * duh, g], -1)

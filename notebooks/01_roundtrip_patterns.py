@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -15,7 +17,7 @@
 # # Round-trip validation over the nine Table 4 patterns
 #
 # For each pattern (and a few exaggerations of the typical male and female walkers)
-# `gaitfit.analyze.roundtrip` synthesizes the walker in millimetres (torso 500 mm), turns
+# `gaitfit.app.analyze.roundtrip` synthesizes the walker in millimetres (torso 500 mm), turns
 # it to a random orientation at a random place, optionally adds Gaussian noise, fits it
 # without being told anything, and compares the fitted indices with the truth.
 #
@@ -41,10 +43,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from gaitfit import plot as gp  # noqa: E402
-from gaitfit.analyze import roundtrip  # noqa: E402
-from gaitfit.patterns import PATTERN_DESCRIPTIONS, PATTERNS  # noqa: E402
+from gaitfit.app.analyze import roundtrip  # noqa: E402
+from gaitfit.model.patterns import PATTERN_DESCRIPTIONS, PATTERNS  # noqa: E402
 
 CYCLES, FPS = 1.5, 30.0
+
+from gaitfit import runtime
+
+runtime.enable_float64()  # the fits and the tight checks are float64 (gaitfit.runtime)
 
 # %% [markdown]
 # ## The nine patterns, noise-free

@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -45,13 +47,17 @@ from IPython.display import Image, display  # noqa: E402
 
 from gaitfit import JOINTS, Camera, GaitfitWarning  # noqa: E402
 from gaitfit import plot as gp  # noqa: E402
-from gaitfit.fit import fit  # noqa: E402
-from gaitfit.model import synthesize  # noqa: E402
-from gaitfit.patterns import pattern  # noqa: E402
-from gaitfit.render import render_frames, render_video  # noqa: E402
-from gaitfit.track import track_video_result  # noqa: E402
+from gaitfit.fitting.fitter import fit  # noqa: E402
+from gaitfit.model.walker import synthesize  # noqa: E402
+from gaitfit.model.patterns import pattern  # noqa: E402
+from gaitfit.video.render import render_frames, render_video  # noqa: E402
+from gaitfit.video.track import track_video_result  # noqa: E402
 
 workdir = Path(tempfile.mkdtemp(prefix="gaitfit-nb02-"))
+
+from gaitfit import runtime
+
+runtime.enable_float64()  # the fits and the tight checks are float64 (gaitfit.runtime)
 
 # %% [markdown]
 # ## 1. Render

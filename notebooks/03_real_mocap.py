@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -49,8 +51,8 @@ import pandas as pd  # noqa: E402
 from gaitfit import GaitfitError, GaitfitWarning  # noqa: E402
 from gaitfit import indices as gi  # noqa: E402
 from gaitfit import plot as gp  # noqa: E402
-from gaitfit.analyze import analyze_trajectory, load_input  # noqa: E402
-from gaitfit.fit import fit  # noqa: E402
+from gaitfit.app.analyze import analyze_trajectory, load_input  # noqa: E402
+from gaitfit.fitting.fitter import fit  # noqa: E402
 
 
 def repo_root(start: Path) -> Path:
@@ -81,6 +83,10 @@ def direct(traj):
 
 def value(res, key):
     return res[key]["value"]
+
+from gaitfit import runtime
+
+runtime.enable_float64()  # the fits and the tight checks are float64 (gaitfit.runtime)
 
 
 # %% [markdown]

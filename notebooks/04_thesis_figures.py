@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -15,7 +17,7 @@
 # # The thesis's figures, reproduced from the code
 #
 # McLaughlin (1994), after Cutting (1978) and Cutting, Proffitt & Kozlowski (1978).
-# Everything here is the pure forward model (`gaitfit.model`, `gaitfit.patterns`,
+# Everything here is the pure forward model (`gaitfit.model.walker`, `gaitfit.model.patterns`,
 # `gaitfit.indices`): no fitting, so the assertions are tight.
 #
 # - **Figure 1**: shoulder and hip movement during the walk cycle.
@@ -31,9 +33,9 @@ import numpy as np
 from gaitfit import JOINTS
 from gaitfit import plot as gp
 from gaitfit.indices import cm_from_trajectory, table1_excursions, table2_from_table1
-from gaitfit.model import body_joints, rotation_angles, synthesize
-from gaitfit.params import TABLE2
-from gaitfit.patterns import PATTERN_DESCRIPTIONS, PATTERNS, pattern
+from gaitfit.model.walker import body_joints, rotation_angles, synthesize
+from gaitfit.core.params import TABLE2
+from gaitfit.model.patterns import PATTERN_DESCRIPTIONS, PATTERNS, pattern
 
 J = {n: i for i, n in enumerate(JOINTS)}
 
@@ -41,6 +43,10 @@ J = {n: i for i, n in enumerate(JOINTS)}
 def joints_at(params, phi):
     """The 13 joints relative to Cm (torso units, x forward, y up, z right)."""
     return np.asarray(body_joints(params, phi))
+
+from gaitfit import runtime
+
+runtime.enable_float64()  # the fits and the tight checks are float64 (gaitfit.runtime)
 
 
 # %% [markdown]

@@ -22,10 +22,10 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from gaitfit import Camera  # noqa: E402
 from gaitfit import plot as gp  # noqa: E402
-from gaitfit._atomic import atomic_path  # noqa: E402
-from gaitfit.model import synthesize  # noqa: E402
-from gaitfit.patterns import pattern  # noqa: E402
-from gaitfit.render import render_truth  # noqa: E402
+from gaitfit.io.atomic import atomic_path  # noqa: E402
+from gaitfit.model.patterns import pattern  # noqa: E402
+from gaitfit.model.walker import synthesize  # noqa: E402
+from gaitfit.video.render import render_truth  # noqa: E402
 
 __all__ = ["make_walker_png", "main"]
 

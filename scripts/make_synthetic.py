@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gaitfit.cli import main
-from gaitfit.patterns import PATTERNS
+from gaitfit.app.cli import main
+from gaitfit.model.patterns import PATTERNS
 
 OUT = Path(__file__).resolve().parents[1] / "data" / "synthetic"
 ARGS = ["--cycles", "4", "--fps", "30", "--torso-length", "500", "--units", "mm"]

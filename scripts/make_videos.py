@@ -16,10 +16,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from gaitfit.camera import Camera
-from gaitfit.model import synthesize
-from gaitfit.patterns import PATTERNS, pattern
-from gaitfit.render import render_frames, render_truth, render_video
+from gaitfit.model.camera import Camera
+from gaitfit.model.patterns import PATTERNS, pattern
+from gaitfit.model.walker import synthesize
+from gaitfit.video.render import render_frames, render_truth, render_video
 
 __all__ = ["AZIMUTH", "OUT", "SETTINGS", "SIZE", "camera", "render", "video_name", "main"]
 
@@ -29,7 +29,7 @@ SIZE = (640, 480)  # width, height (px)
 SCALE = 100.0  # px per torso length
 FPS = 30.0
 CYCLES = 3
-#: Render options passed to gaitfit.render (dot sigma px, amplitude 8-bit levels).
+#: Render options passed to gaitfit.video.render (dot sigma px, amplitude 8-bit levels).
 SETTINGS = dict(occlusion="depth", dot_sigma=2.0, amplitude=200.0, noise_sd=0.0, seed=0)
 
 

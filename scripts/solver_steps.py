@@ -1,5 +1,5 @@
 """LM steps and indices over the 9 real files and 10 synthetic fits, for one initial
-damping: how ``gaitfit.fit._LAMBDA0`` was chosen (benchmarks/README.md, third session).
+damping: how ``gaitfit.fitting.fitter._LAMBDA0`` was chosen (benchmarks/README.md, third session).
 
     python scripts/solver_steps.py                 # the default damping
     python scripts/solver_steps.py --lambda0 1e-3  # the second session's
@@ -20,11 +20,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-import gaitfit.fit as F
-from gaitfit.camera import Camera, project
-from gaitfit.model import synthesize
-from gaitfit.patterns import PATTERNS, pattern
-from gaitfit.trajectory import Trajectory
+import gaitfit.fitting.fitter as F
+from gaitfit.core.trajectory import Trajectory
+from gaitfit.model.camera import Camera, project
+from gaitfit.model.patterns import PATTERNS, pattern
+from gaitfit.model.walker import synthesize
 
 _HERE = Path(__file__).resolve().parent
 

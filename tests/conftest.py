@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import jax
+from gaitfit import runtime
 
-jax.config.update("jax_enable_x64", True)
+# the process settings of the gaitfit programs (``gaitfit.runtime.configure`` without the
+# cache): float64, and OpenCV/FFmpeg quiet before any test imports cv2
+runtime.quiet_opencv()
+runtime.enable_float64()
 
 REPO = Path(__file__).resolve().parents[1]
 EXTERNAL = (REPO / ".." / "shared" / "data" / "external").resolve()

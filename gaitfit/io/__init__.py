@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from ..trajectory import Trajectory
 from ._csv import read_csv, read_npz, write_csv, write_npz
 
 __all__ = ["read_trajectory", "write_trajectory", "READERS", "WRITERS"]

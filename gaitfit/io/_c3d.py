@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_path
+from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from ..trajectory import Trajectory
+from .atomic import atomic_path
 
 __all__ = ["read_c3d_points", "write_c3d"]
 

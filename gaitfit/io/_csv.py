@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_path
+from ..core.trajectory import JOINTS, Trajectory
 from ..errors import GaitfitError
-from ..trajectory import JOINTS, Trajectory
+from .atomic import atomic_path
 
 __all__ = ["read_csv", "write_csv", "read_npz", "write_npz"]
 

@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.trajectory import JOINTS, Trajectory
 from ..errors import GaitfitError
-from ..trajectory import JOINTS, Trajectory
 
 __all__ = [
     "AMC_BONES",

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.trajectory import JOINTS, Trajectory
 from ..errors import GaitfitError
-from ..trajectory import JOINTS, Trajectory
 from . import READERS, WRITERS
 from ._asfamc import amc_positions, parse_amc, parse_asf
 from ._bvh import bvh_positions, parse_bvh

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_path
+from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from ..trajectory import Trajectory
+from .atomic import atomic_path
 
 __all__ = ["read_trc_points", "write_trc"]
 

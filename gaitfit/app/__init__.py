@@ -1,0 +1,1 @@
+"""The programs: analyze, batch, report and the ``gaitfit`` command line."""

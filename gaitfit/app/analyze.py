@@ -1,0 +1,256 @@
+"""The product's main job: inputs (videos or trajectory files) -> fitted indices (result JSON).
+
+``analyze_path`` fits one input and returns the result JSON of DESIGN.md; bad input raises
+:class:`~gaitfit.errors.GaitfitError`.  ``analyze_inputs`` runs many inputs as one batch
+(they share compiled solvers) and isolates failures as ``{"input": ..., "error": ...}``.
+``roundtrip`` closes the loop synthesize -> (render -> track) -> fit against the truth.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..core.trajectory import Trajectory
+from ..errors import GaitfitError, GaitfitWarning
+from ..fitting.fitter import FitOptions, fit
+
+__all__ = [
+    "VIDEO_SUFFIXES",
+    "load_input",
+    "analyze_trajectory",
+    "analyze_path",
+    "analyze_inputs",
+    "format_table",
+    "roundtrip",
+    "format_roundtrip",
+]
+
+VIDEO_SUFFIXES = frozenset({".mp4", ".avi", ".mkv", ".mov", ".m4v", ".webm"})
+
+
+def load_input(path, *, asf=None) -> Trajectory:
+    """Read a trajectory file, or track a video into 2D image-coordinate joints."""
+    path = Path(path)
+    if not path.exists():
+        raise GaitfitError(f"{path}: no such file")
+    if path.suffix.lower() in VIDEO_SUFFIXES:
+        from ..video.track import track_video
+
+        return track_video(path)
+    from .. import io
+
+    kwargs = {"asf": asf} if (asf is not None and path.suffix.lower() == ".amc") else {}
+    return io.read_trajectory(path, **kwargs)
+
+
+def analyze_trajectory(
+    traj: Trajectory,
+    *,
+    input_name: str | None = None,
+    period_s: float | None = None,
+    joints=None,
+    options: FitOptions | None = None,
+    azimuth_hint: float | None = None,
+) -> dict:
+    """Fit one trajectory and return its result JSON (with ``warnings``)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GaitfitWarning)
+        res = fit(
+            traj, joints=joints, period_s=period_s, options=options, azimuth_hint=azimuth_hint
+        )
+    out = res.to_json(input_name)
+    if res.dim == 2:
+        out["fit"]["azimuth_deg"] = res.extra.get("azimuth_deg")
+        out["fit"]["elevation_deg"] = res.extra.get("elevation_deg")
+    return out
+
+
+def analyze_path(path, *, period_s=None, joints=None, asf=None, options=None) -> dict:
+    """Load and fit one input file; raises GaitfitError on bad input.
+
+    Videos are tracked first; the tracker's viewing azimuth seeds the 2D fit."""
+    path = Path(path)
+    hint = None
+    if path.suffix.lower() in VIDEO_SUFFIXES and path.exists():
+        from ..video.track import track_video_result
+
+        tres = track_video_result(path)
+        traj, hint = tres.trajectory, float(tres.azimuth_deg)
+    else:
+        traj = load_input(path, asf=asf)
+    return analyze_trajectory(
+        traj,
+        input_name=str(path),
+        period_s=period_s,
+        joints=joints,
+        options=options,
+        azimuth_hint=hint,
+    )
+
+
+def analyze_inputs(inputs, *, period_s=None, joints=None, asf=None, options=None) -> list[dict]:
+    """Fit every input; a failure becomes ``{"input": path, "error": message}``."""
+    results = []
+    for path in inputs:
+        try:
+            results.append(
+                analyze_path(path, period_s=period_s, joints=joints, asf=asf, options=options)
+            )
+        except GaitfitError as e:
+            results.append({"input": str(path), "error": " ".join(str(e).split())})
+    return results
+
+
+def _fmt_entry(e, digits=3) -> str:
+    if e is None or e.get("value") is None:
+        return "null"
+    v, s = e["value"], e.get("stderr")
+    if s is None:
+        return f"{v:.{digits}f}"
+    return f"{v:.{digits}f} ± {s:.{digits}f}"
+
+
+def format_table(results: list[dict]) -> str:
+    """Short human-readable table of result JSON objects."""
+    lines = []
+    for r in results:
+        lines.append(f"== {r.get('input')}")
+        if r.get("error"):
+            lines.append(f"   error: {r['error']}")
+            continue
+        lines.append(f"   center of moment Cm     {_fmt_entry(r['cm'])}")
+        lines.append(f"   torsion ratio (sh/hip)  {_fmt_entry(r['torsion_ratio'])}")
+        lines.append(f"   shoulder/hip size ratio {_fmt_entry(r['shoulder_hip_ratio'])}")
+        lines.append(f"   period (s)              {_fmt_entry(r['period_s'])}")
+        lines.append(f"   Cutting torsion (deg)   {_fmt_entry(r['cutting_torsion_deg'], 2)}")
+        for part in ("shoulder", "hip"):
+            rot = r[f"{part}_rotation_deg"]
+            lines.append(
+                f"   {part:8s} rotation (deg) x {_fmt_entry(rot['x'], 2)}  "
+                f"y {_fmt_entry(rot['y'], 2)}  z {_fmt_entry(rot['z'], 2)}"
+            )
+        f = r["fit"]
+        lines.append(
+            f"   fit: converged={f['converged']} rms={f['rms_residual']:.3g} {f['units']} "
+            f"frames={f['frames']} iterations={f['iterations']}"
+        )
+        for w in r.get("warnings", []):
+            lines.append(f"   warning: {w}")
+    return "\n".join(lines)
+
+
+def _random_rotation(rng) -> np.ndarray:
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+def roundtrip(
+    pattern_name: str,
+    *,
+    exaggerate: float = 0.0,
+    azimuth: float | None = None,
+    noise: float = 0.0,
+    cycles: float = 3.0,
+    seed: int = 0,
+    fps: float = 60.0,
+    torso_mm: float = 500.0,
+    limb_deg=None,
+) -> dict:
+    """Synthesize a pattern, observe it, fit it, and compare with the truth.
+
+    ``azimuth=None``: 3D trajectories in millimetres in a random orientation with Gaussian
+    noise of SD ``noise`` mm.  Otherwise a point-light video at that azimuth (45 = the
+    thesis's observer) with sensor noise SD ``noise`` (8-bit levels), tracked and fitted.
+    """
+    from ..model.patterns import exaggerate as _exaggerate
+    from ..model.patterns import pattern
+    from ..model.walker import synthesize
+
+    if not math.isfinite(noise) or noise < 0:
+        raise GaitfitError(f"--noise must be >= 0, got {noise}")
+    rng = np.random.default_rng(seed)
+    params = pattern(pattern_name, torso_length=torso_mm)
+    if exaggerate:
+        params = _exaggerate(params, exaggerate)
+    if limb_deg is not None:
+        params = params.replace(limb_deg=limb_deg)
+    if azimuth is None:
+        traj = synthesize(params, fps=fps, cycles=cycles, units="mm")
+        R = _random_rotation(rng)
+        pos = traj.positions @ R.T + rng.uniform(-2000, 2000, 3)
+        pos = pos + rng.normal(scale=noise, size=pos.shape) if noise > 0 else pos
+        obs = traj.with_positions(pos)
+        est = analyze_trajectory(obs, input_name=f"roundtrip:{pattern_name}:3d")
+        view = "3d"
+    else:
+        from ..model.camera import Camera
+        from ..video.render import render_video
+
+        traj = synthesize(params.replace(torso_length=1.0), fps=30.0, cycles=cycles)
+        cam = Camera(azimuth_deg=float(azimuth), scale=110.0, image_size=(640, 480))
+        with tempfile.TemporaryDirectory() as d:
+            vid = Path(d) / "walker.mkv"
+            # depth occlusion (the thesis's z-buffer) lets the tracker tell left from right
+            render_video(traj, cam, vid, noise=noise, seed=seed, occlusion="depth")
+            est = analyze_path(vid)
+        est["input"] = f"roundtrip:{pattern_name}:az{azimuth:g}"
+        view = f"azimuth {azimuth:g}"
+    truth = {
+        "cm": float(params.cm),
+        "torsion_ratio": float(params.torsion_ratio),
+        "shoulder_hip_ratio": float(params.shoulder_hip_ratio),
+        "shoulder_rotation_deg": dict(
+            zip("xyz", np.asarray(params.shoulder_rotation_deg).tolist(), strict=True)
+        ),
+        "hip_rotation_deg": dict(
+            zip("xyz", np.asarray(params.hip_rotation_deg).tolist(), strict=True)
+        ),
+    }
+    errors = {}
+    for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
+        v = est[k]["value"]
+        errors[k] = None if v is None else v - truth[k]
+    for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
+        errors[part] = {
+            ax: (
+                None if est[part][ax]["value"] is None else est[part][ax]["value"] - truth[part][ax]
+            )
+            for ax in "xyz"
+        }
+    return {
+        "pattern": pattern_name,
+        "exaggerate_percent": exaggerate,
+        "view": view,
+        "noise": noise,
+        "truth": truth,
+        "estimate": est,
+        "error": errors,
+    }
+
+
+def format_roundtrip(res: dict) -> str:
+    """Truth / estimate / error table of a :func:`roundtrip` result."""
+    est, tru, err = res["estimate"], res["truth"], res["error"]
+    lines = [f"roundtrip {res['pattern']} ({res['view']}, noise {res['noise']:g})"]
+    lines.append(f"   {'index':22s} {'truth':>10s} {'estimate':>22s} {'error':>10s}")
+    for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
+        e = err[k]
+        lines.append(
+            f"   {k:22s} {tru[k]:10.4f} {_fmt_entry(est[k], 4):>22s} "
+            f"{('null' if e is None else f'{e:+.4f}'):>10s}"
+        )
+    for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
+        for ax in "xyz":
+            e = err[part][ax]
+            lines.append(
+                f"   {part[:-4] + ' ' + ax:22s} {tru[part][ax]:10.3f} "
+                f"{_fmt_entry(est[part][ax], 3):>22s} {('null' if e is None else f'{e:+.3f}'):>10s}"
+            )
+    for w in est.get("warnings", []):
+        lines.append(f"   warning: {w}")
+    return "\n".join(lines)

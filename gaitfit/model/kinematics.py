@@ -1,0 +1,184 @@
+"""Per-frame forward kinematics of the walker with its exact (geometric) Jacobian.
+
+The fitter needs ``d joints / d z`` for every frame, where ``z`` is the vector of
+per-frame quantities listed in :mod:`gaitfit.fit` (angles, widths, segment lengths,
+scale, pose).  Forward-mode autodiff through the rotation chains is memory-bound on
+CPU, so this module writes the Jacobian down: for a joint ``p`` carried by a rotation
+``theta`` about the world axis ``omega`` through pivot ``c``, ``dp/dtheta = omega x
+(p - c)`` (the geometric Jacobian of robotics).  ``tests/test_fit.py`` checks it against
+``jax.jacfwd`` of :func:`gaitfit.model.joints_from_angles`.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections import defaultdict
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.rotations import limb_rotation, matmul3, matvec3, rot_x, rot_y, torso_rotation
+
+__all__ = ["local_joints_and_jacobian", "live_columns", "NZ_LOCAL", "ALL_JOINTS"]
+
+#: number of per-frame local quantities: 6 torso angles, 16 limb angles, s, h,
+#: 4 segment lengths, 2 head offsets.
+NZ_LOCAL = 30
+_EX = np.array([1.0, 0.0, 0.0])  # numpy constants: nothing compiles at import
+_EY = np.array([0.0, 1.0, 0.0])
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+# joint order of gaitfit.trajectory.JOINTS
+_HEAD, _RSHO, _LSHO, _RELB, _LELB, _RWRI, _LWRI = range(7)
+_RHIP, _LHIP, _RKNE, _LKNE, _RANK, _LANK = range(7, 13)
+ALL_JOINTS = tuple(range(13))
+
+
+@functools.cache
+def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
+    """The local z columns (of ``0..29``) that move any of ``joints`` (sorted): the
+    structural non-zeros of the Jacobian, read off the columns that
+    :func:`local_joints_and_jacobian` writes for them (one abstract trace per joint set,
+    no kernel compiled)."""
+    joints = tuple(joints)
+    found: set[int] = set()
+
+    def trace(z):
+        _, D = _joints_and_columns(z, joints)
+        found.update(c for j in joints for c in D[j])
+        return z
+
+    jax.eval_shape(trace, jax.ShapeDtypeStruct((NZ_LOCAL,), np.float32))
+    return tuple(sorted(found))
+
+
+def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
+    """Joints relative to Cm (torso units, body axes) and ``d joints / d z[:30]``.
+
+    ``z[0:3]`` shoulder (roll, yaw, pitch), ``z[3:6]`` hip, ``z[6:22]`` limb angles
+    (8 segments x (x, z), Table 3 signs), ``z[22]`` s, ``z[23]`` h, ``z[24:28]`` femur,
+    tibia, humerus, ulna, ``z[28:30]`` head (up, forward); angles in radians.
+    ``joints`` (static indices into :data:`gaitfit.trajectory.JOINTS`) and ``cols``
+    (static local z columns; default all 30) select what is built: only those joints
+    and columns are computed, so a fit of torso markers does not pay for the limbs.
+    Returns ``(X (len(joints), 3), J (len(joints), 3, len(cols)))``.
+    """
+    cols = tuple(range(NZ_LOCAL)) if cols is None else tuple(cols)
+    joints = tuple(joints)
+    X, D = _joints_and_columns(z, joints)
+    z3 = jnp.zeros(3, dtype=z.dtype)
+    Xs = jnp.stack([X[j] for j in joints])
+    J = jnp.stack([jnp.stack([D[j].get(c, z3) for c in cols], -1) for j in joints])
+    return Xs, J
+
+
+def _joints_and_columns(z, joints):
+    """``X[joint]`` (3,) and ``D[joint][column]`` (3,), ``d X[joint] / d z[column]``, for
+    the joints that ``joints`` need (a column a joint lacks is zero)."""
+    s_w, h_w = z[22], z[23]
+    S = s_w + h_w
+    t_s, t_h = s_w / S, h_w / S
+    head_up, head_fwd = z[28], z[29]
+    L_fem, L_tib, L_hum, L_uln = z[24], z[25], z[26], z[27]
+    zero = jnp.zeros_like(s_w)
+    la = z[6:22].reshape(8, 2)
+
+    def torso(ang):
+        roll, yaw, pitch = ang[0], ang[1], ang[2]
+        R = torso_rotation(roll, yaw, pitch)
+        Ry = rot_y(yaw)
+        w_roll = -matvec3(Ry, _EX)
+        w_pitch = -matvec3(matmul3(Ry, rot_x(-roll)), _EZ)
+        return R, (w_roll, _EY, w_pitch)
+
+    Rs, ws = torso(z[0:3])
+    Rh, wh = torso(z[3:6])
+    # d/ds and d/dh of the points carried by each torso half (t_s = s/(s+h), ...)
+    a, b = h_w / S**2, s_w / S**2
+    X, D = {}, defaultdict(dict)  # D[joint][column] = d joint / d z[column]
+
+    def root(j, R, ang_cols, w_ang, p_local, ds_local, dh_local):
+        X[j] = matvec3(R, p_local)
+        for c, w in zip(ang_cols, w_ang, strict=True):
+            D[j][c] = jnp.cross(w, X[j])
+        D[j][22], D[j][23] = matvec3(R, ds_local), matvec3(R, dh_local)
+
+    half = jnp.stack([zero, zero, 0.5 + zero])
+    upper = (Rs, (0, 1, 2), ws)
+    lower = (Rh, (3, 4, 5), wh)
+    need = set(joints)
+    if need & {_RSHO, _RELB, _RWRI}:
+        root(
+            _RSHO,
+            *upper,
+            jnp.stack([zero, t_s, s_w / 2]),
+            jnp.stack([zero, a, zero]) + half,
+            jnp.stack([zero, -b, zero]),
+        )
+    if need & {_LSHO, _LELB, _LWRI}:
+        root(
+            _LSHO,
+            *upper,
+            jnp.stack([zero, t_s, -s_w / 2]),
+            jnp.stack([zero, a, zero]) - half,
+            jnp.stack([zero, -b, zero]),
+        )
+    if _HEAD in need:
+        root(
+            _HEAD,
+            *upper,
+            jnp.stack([head_fwd, t_s + head_up, zero]),
+            jnp.stack([zero, a, zero]),
+            jnp.stack([zero, -b, zero]),
+        )
+        D[_HEAD][28], D[_HEAD][29] = Rs[:, 1], Rs[:, 0]
+    if need & {_RHIP, _RKNE, _RANK}:
+        root(
+            _RHIP,
+            *lower,
+            jnp.stack([zero, -t_h, h_w / 2]),
+            jnp.stack([zero, a, zero]),
+            jnp.stack([zero, -b, zero]) + half,
+        )
+    if need & {_LHIP, _LKNE, _LANK}:
+        root(
+            _LHIP,
+            *lower,
+            jnp.stack([zero, -t_h, -h_w / 2]),
+            jnp.stack([zero, a, zero]),
+            jnp.stack([zero, -b, zero]) - half,
+        )
+
+    def chain(top, j_root, j_mid, j_end, i, L1, L2, c_L1, c_L2):
+        """A two-segment limb hanging from ``j_root`` (segment angles ``la[i]``,
+        ``la[i + 1]``; z columns ``6 + 2 i ...``, length columns ``c_L1``, ``c_L2``)."""
+        if not need & {j_mid, j_end}:
+            return
+        Rpar, ang_cols, w_ang = top
+        Rx1 = rot_x(la[i, 0])
+        Rp = matmul3(Rpar, limb_rotation(la[i, 0], la[i, 1]))
+        X[j_mid] = X[j_root] - L1 * Rp[:, 1]
+        Rx2 = rot_x(la[i + 1, 0])
+        Rd = matmul3(Rp, limb_rotation(la[i + 1, 0], la[i + 1, 1]))
+        X[j_end] = X[j_mid] - L2 * Rd[:, 1]
+        prox = (matvec3(Rpar, _EX), -matvec3(matmul3(Rpar, Rx1), _EZ))  # pivot: the root
+        dist = (matvec3(Rp, _EX), -matvec3(matmul3(Rp, Rx2), _EZ))  # pivot: the middle joint
+        c0 = 6 + 2 * i
+        for j in (j_mid, j_end):
+            for c, w in zip(ang_cols, w_ang, strict=True):
+                D[j][c] = jnp.cross(w, X[j])
+            D[j][22], D[j][23] = D[j_root][22], D[j_root][23]
+            for k, w in enumerate(prox):
+                D[j][c0 + k] = jnp.cross(w, X[j] - X[j_root])
+            D[j][c_L1] = -Rp[:, 1]
+        for k, w in enumerate(dist):
+            D[j_end][c0 + 2 + k] = jnp.cross(w, X[j_end] - X[j_mid])
+        D[j_end][c_L2] = -Rd[:, 1]
+
+    chain(upper, _RSHO, _RELB, _RWRI, 0, L_hum, L_uln, 26, 27)
+    chain(upper, _LSHO, _LELB, _LWRI, 2, L_hum, L_uln, 26, 27)
+    chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25)
+    chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25)
+    return X, D
