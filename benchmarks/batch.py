@@ -41,11 +41,11 @@ PATTERNS = [
 _COMPILE_PROBE = """
 import json, sys, time
 t0 = time.perf_counter()
-from gaitfit.app.batch import _analyze_one
+from gaitfit.app.batch import analyze_one
 t1 = time.perf_counter()
-r = _analyze_one(sys.argv[1]); t2 = time.perf_counter()
+r = analyze_one(sys.argv[1]); t2 = time.perf_counter()
 assert "error" not in r, r
-_analyze_one(sys.argv[2]); t3 = time.perf_counter()
+analyze_one(sys.argv[2]); t3 = time.perf_counter()
 print(json.dumps({"import_s": t1 - t0, "first_fit_s": t2 - t1, "warm_fit_s": t3 - t2}))
 """
 
@@ -84,10 +84,10 @@ def _compile_time(files: list[str], env: dict) -> dict:
 
 def _warm(files: list[str]) -> None:
     """On a worker: one fit of each pattern, so the timed batch traces nothing."""
-    from gaitfit.app.batch import _analyze_one
+    from gaitfit.app.batch import analyze_one
 
     for f in files:
-        _analyze_one(f)
+        analyze_one(f)
 
 
 def _cpu() -> float:
@@ -97,10 +97,10 @@ def _cpu() -> float:
 
 def _run(files: list[str], n_workers: int, out: Path) -> dict:
     """Start a LocalCluster, warm its workers, time run_batch over ``files``."""
-    from gaitfit.app.batch import _client, _quiet_dask, run_batch
+    from gaitfit.app.batch import dask_client, run_batch
 
     t0 = time.perf_counter()
-    with _quiet_dask(), _client(None, n_workers, n_workers) as client:
+    with dask_client(None, n_workers, n_workers) as client:
         client.wait_for_workers(n_workers, timeout=120)
         t1 = time.perf_counter()
         client.run(_warm, files[: len(PATTERNS)])  # every worker: load code, trace shapes

@@ -27,7 +27,14 @@ from pathlib import Path
 
 from ..errors import GaitfitError
 
-__all__ = ["run_batch", "expand_inputs", "worker_env", "SUPPORTED_SUFFIXES"]
+__all__ = [
+    "run_batch",
+    "analyze_one",
+    "dask_client",
+    "expand_inputs",
+    "worker_env",
+    "SUPPORTED_SUFFIXES",
+]
 
 _LIST_SUFFIXES = frozenset({".lst", ".txt"})
 _PARQUET_EVERY_S = 2.0  # rewrite the parquet at most this often while results arrive
@@ -187,8 +194,10 @@ def _worker_setup() -> None:
     _WORKER_READY = True
 
 
-def _analyze_one(path: str) -> dict:
-    """Fit one input on a worker; never raises: a failure is ``{"input", "error"}``."""
+def analyze_one(path: str) -> dict:
+    """Fit one input as a batch worker does; never raises: a failure is
+    ``{"input", "error"}``.  The first call in a process sets it up like a worker
+    (thread caps if JAX is not loaded yet, :func:`gaitfit.runtime.configure`)."""
     try:
         _worker_setup()
         from .analyze import analyze_path
@@ -365,6 +374,19 @@ def _check_reachable(address: str) -> None:
 
 
 @contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None, n_tasks: int = 1):
+    """A Dask client as ``gaitfit batch`` uses it, closed on exit, Dask's logs kept quiet.
+
+    ``scheduler``: address of a running scheduler (checked to be reachable first), or
+    ``None`` for a ``LocalCluster`` of ``min(workers or cores, n_tasks)`` spawned worker
+    processes, one thread each, XLA/BLAS capped to one thread (:func:`worker_env`) and
+    each pinned to its own core.  Bad arguments raise GaitfitError.
+    """
+    with _quiet_dask(), _client(scheduler, workers, n_tasks) as client:
+        yield client
+
+
+@contextlib.contextmanager
 def _client(scheduler: str | None, workers: int | None, n_tasks: int):
     import dask
     from distributed import Client, LocalCluster
@@ -470,8 +492,7 @@ def run_batch(inputs, *, out, resume=False, scheduler=None, workers=None) -> int
     todo = [p for p in todo if Path(p).exists()]
     if todo:
         with (
-            _quiet_dask(),
-            _client(scheduler, workers, len(todo)) as client,
+            dask_client(scheduler, workers, len(todo)) as client,
             tqdm(
                 total=len(paths),
                 initial=skipped + len(missing),
@@ -483,7 +504,7 @@ def run_batch(inputs, *, out, resume=False, scheduler=None, workers=None) -> int
         ):
             from distributed import as_completed
 
-            futures = client.map(_analyze_one, todo, pure=False)
+            futures = client.map(analyze_one, todo, pure=False)
             owner = {f.key: p for f, p in zip(futures, todo, strict=True)}
             try:
                 with client.as_current():

@@ -2,7 +2,7 @@
 
 Error contract (DESIGN.md): bad input ends with a non-zero exit and exactly one line on
 stderr beginning ``gaitfit: error:``; never a traceback, never a partly written file
-(outputs are written atomically, see :mod:`gaitfit._atomic`).
+(outputs are written atomically, see :mod:`gaitfit.io.atomic`).
 """
 
 from __future__ import annotations
@@ -54,8 +54,267 @@ def _fmt(examples: str) -> str:
     return "examples:\n" + "\n".join("  " + line for line in examples.strip().splitlines())
 
 
+def _add_command(sub, name: str, help: str, examples: str) -> argparse.ArgumentParser:
+    """One subcommand's parser: its help line, description and examples."""
+    return sub.add_parser(
+        name,
+        help=help,
+        description=help,
+        epilog=_fmt(examples),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+# ---- one function per subcommand: its options (each with a help line) ----------------------
+def _add_synth(sub) -> None:
+    s = _add_command(
+        sub,
+        "synth",
+        "synthesize a walker of a Table 4 pattern (writes FILE and <stem>.truth.json)",
+        """
+gaitfit synth --pattern 1.10-4.00 --out male.csv
+gaitfit synth --pattern 0.98-0.25 --exaggerate 100 --cycles 4 --fps 60 --out f.npz
+gaitfit synth --pattern 1.04-1.00 --torso-length 500 --units mm --out a.c3d
+""",
+    )
+    s.add_argument("--pattern", required=True, help="Table 4 designation, e.g. 1.10-4.00")
+    s.add_argument(
+        "--exaggerate",
+        type=_finite,
+        default=0.0,
+        metavar="PCT",
+        help="exaggerate the torso rotations by PCT percent (default 0)",
+    )
+    s.add_argument(
+        "--cycles", type=_finite, default=3.0, help="gait cycles to synthesize (default 3)"
+    )
+    s.add_argument("--fps", type=_finite, default=30.0, help="frame rate in Hz (default 30)")
+    s.add_argument(
+        "--torso-length",
+        type=_finite,
+        default=1.0,
+        help="output units per torso (default 1: torso units)",
+    )
+    s.add_argument(
+        "--units",
+        default=None,
+        help="unit name written with the data (default 'torso' for --torso-length 1, "
+        "else 'unknown')",
+    )
+    s.add_argument("--out", required=True, help="FILE (.csv .npz .c3d .trc)")
+
+
+def _add_render(sub) -> None:
+    r = _add_command(
+        sub,
+        "render",
+        "render a 3D trajectory as a point-light video",
+        """
+gaitfit render walker.csv --azimuth 45 --out walker.avi
+gaitfit render walker.csv --azimuth 0 --elevation 10 --size 640x480 --noise 3 --out side.mp4
+""",
+    )
+    r.add_argument("traj", help="3D trajectory file (.csv .npz .c3d .trc .bvh .amc .txt)")
+    # the camera
+    r.add_argument(
+        "--azimuth",
+        type=_finite,
+        default=45.0,
+        metavar="DEG",
+        help="view azimuth: 0 side view from the walker's right, 45 right front (the "
+        "thesis's observer, default), 90 front",
+    )
+    r.add_argument(
+        "--elevation",
+        type=_finite,
+        default=0.0,
+        metavar="DEG",
+        help="view elevation, positive looking down from above (default 0)",
+    )
+    r.add_argument(
+        "--projection",
+        choices=["orthographic", "perspective"],
+        default="orthographic",
+        help="camera projection (default orthographic)",
+    )
+    r.add_argument("--size", default="640x480", metavar="WxH", help="image size in pixels (default 640x480)")
+    # what is drawn (the place for --actor and its options)
+    r.add_argument(
+        "--dot-sigma",
+        type=_finite,
+        default=2.0,
+        metavar="PX",
+        help="Gaussian dot radius (standard deviation) in pixels (default 2)",
+    )
+    r.add_argument(
+        "--occlusion",
+        choices=["none", "depth", "cutting"],
+        default="none",
+        help="dot occlusion: none, depth (behind the body), cutting (Cutting 1978b schedule)",
+    )
+    r.add_argument(
+        "--mask",
+        default=None,
+        help="masking preset, e.g. ankles-only (see gaitfit.video.render.MASK_PRESETS)",
+    )
+    # the sensor
+    r.add_argument(
+        "--noise",
+        type=_finite,
+        default=0.0,
+        metavar="SD",
+        help="Gaussian sensor noise, standard deviation in 8-bit grey levels (default 0)",
+    )
+    r.add_argument("--seed", type=int, default=0, help="random seed of the noise (default 0)")
+    r.add_argument("--out", required=True, metavar="VIDEO", help="output video (.avi .mp4 .mkv)")
+
+
+def _add_track(sub) -> None:
+    t = _add_command(
+        sub,
+        "track",
+        "track the dots of a point-light video into labelled joints (image coordinates)",
+        """
+gaitfit track walker.avi --out tracks.csv
+""",
+    )
+    t.add_argument("video", help="point-light video (.avi .mp4 .mkv)")
+    t.add_argument(
+        "--out",
+        required=True,
+        metavar="TRACKS.csv",
+        help="tracked joints in image coordinates (.csv or .npz)",
+    )
+
+
+def _add_analyze(sub) -> None:
+    a = _add_command(
+        sub,
+        "analyze",
+        "fit the walker to videos or trajectory files and report the indices",
+        """
+gaitfit analyze data/synthetic/1.10-4.00.csv
+gaitfit analyze walker.avi --json -
+gaitfit analyze ../shared/data/external/cmu-mocap/02_01.c3d --json result.json
+gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
+""",
+    )
+    a.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="INPUT",
+        help="video or trajectory file; several are fitted as one batch",
+    )
+    a.add_argument(
+        "--json",
+        default=None,
+        metavar="FILE|-",
+        help="write the result JSON (a list for several inputs); - prints it",
+    )
+    a.add_argument(
+        "--jsonl",
+        default=None,
+        metavar="FILE|-",
+        help="write one result JSON object per line; - prints them",
+    )
+    a.add_argument("--plot", default=None, metavar="OUT.png", help="save a plot (.png .svg .pdf)")
+    a.add_argument(
+        "--period",
+        type=_positive,
+        default=None,
+        metavar="SECONDS",
+        help="gait period in seconds (default: estimated from the ankles)",
+    )
+    a.add_argument("--joints", default=None, help="comma-separated subset of joints to fit")
+    a.add_argument("--asf", default=None, help="skeleton .asf for an .amc input")
+
+
+def _add_roundtrip(sub) -> None:
+    rt = _add_command(
+        sub,
+        "roundtrip",
+        "synthesize -> (render -> track) -> fit, and compare with the truth",
+        """
+gaitfit roundtrip --pattern 1.10-4.00 --json -
+gaitfit roundtrip --pattern 0.98-0.25 --azimuth 45 --noise 3 --json -
+""",
+    )
+    rt.add_argument("--pattern", required=True, help="Table 4 designation, e.g. 1.10-4.00")
+    rt.add_argument(
+        "--exaggerate",
+        type=_finite,
+        default=0.0,
+        metavar="PCT",
+        help="exaggerate the torso rotations by PCT percent (default 0)",
+    )
+    rt.add_argument(
+        "--azimuth",
+        type=_finite,
+        default=None,
+        metavar="DEG",
+        help="render a video at this azimuth and track it (default: fit 3D mm "
+        "trajectories in a random orientation)",
+    )
+    rt.add_argument(
+        "--noise",
+        type=_finite,
+        default=0.0,
+        metavar="SD",
+        help="noise SD: mm on 3D joints, or 8-bit grey levels with --azimuth (default 0)",
+    )
+    rt.add_argument(
+        "--cycles", type=_finite, default=3.0, help="gait cycles to synthesize (default 3)"
+    )
+    rt.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    rt.add_argument(
+        "--json", default=None, metavar="FILE|-", help="write the comparison JSON; - prints it"
+    )
+
+
+def _add_report(sub) -> None:
+    rp = _add_command(
+        sub,
+        "report",
+        "one self-contained HTML page with plots and the table",
+        """
+gaitfit report data/synthetic/1.10-4.00.csv --out report.html
+""",
+    )
+    rp.add_argument("input", help="video or trajectory file")
+    rp.add_argument("--out", required=True, help="the HTML page to write")
+
+
+def _add_batch(sub) -> None:
+    b = _add_command(
+        sub,
+        "batch",
+        "fit many inputs on Dask; one JSON line per input, resumable",
+        """
+gaitfit batch data/synthetic/*.csv --out results.jsonl
+gaitfit batch inputs.txt --out results.jsonl --resume
+gaitfit batch clips/ --out results.jsonl --scheduler tcp://127.0.0.1:8786
+""",
+    )
+    b.add_argument("inputs", nargs="+", help="files, globs, folders or list files (.lst, .txt)")
+    b.add_argument(
+        "--out", required=True, help="results file (.jsonl, or .parquet with pandas/pyarrow)"
+    )
+    b.add_argument(
+        "--resume", action="store_true", help="skip the inputs already in --out and append"
+    )
+    b.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: a local cluster)",
+    )
+    b.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: one per core)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser with every subcommand."""
+    """The argparse parser with every subcommand (one ``_add_*`` function each)."""
     p = _Parser(
         prog="gaitfit",
         description="Fit the thesis's point-light walker (McLaughlin 1994, after Cutting "
@@ -73,123 +332,8 @@ gaitfit roundtrip --pattern 1.10-4.00 --azimuth 45 --json -
     )
     p.add_argument("--version", action="version", version=f"gaitfit {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    def add(name, help, examples):
-        return sub.add_parser(
-            name,
-            help=help,
-            description=help,
-            epilog=_fmt(examples),
-            formatter_class=argparse.RawDescriptionHelpFormatter,
-        )
-
-    s = add(
-        "synth",
-        "synthesize a walker of a Table 4 pattern (writes FILE and <stem>.truth.json)",
-        """
-gaitfit synth --pattern 1.10-4.00 --out male.csv
-gaitfit synth --pattern 0.98-0.25 --exaggerate 100 --cycles 4 --fps 60 --out f.npz
-gaitfit synth --pattern 1.04-1.00 --torso-length 500 --units mm --out a.c3d
-""",
-    )
-    s.add_argument("--pattern", required=True, help="Table 4 designation, e.g. 1.10-4.00")
-    s.add_argument("--exaggerate", type=_finite, default=0.0, metavar="PCT")
-    s.add_argument("--cycles", type=_finite, default=3.0)
-    s.add_argument("--fps", type=_finite, default=30.0)
-    s.add_argument("--torso-length", type=_finite, default=1.0, help="output units per torso")
-    s.add_argument("--units", default=None, help="unit name written with the data")
-    s.add_argument("--out", required=True, help="FILE (.csv .npz .c3d .trc)")
-
-    r = add(
-        "render",
-        "render a 3D trajectory as a point-light video",
-        """
-gaitfit render walker.csv --azimuth 45 --out walker.avi
-gaitfit render walker.csv --azimuth 0 --elevation 10 --size 640x480 --noise 3 --out side.mp4
-""",
-    )
-    r.add_argument("traj")
-    r.add_argument("--azimuth", type=_finite, default=45.0, metavar="DEG")
-    r.add_argument("--elevation", type=_finite, default=0.0, metavar="DEG")
-    r.add_argument("--size", default="640x480", metavar="WxH")
-    r.add_argument("--noise", type=_finite, default=0.0, metavar="SD")
-    r.add_argument("--dot-sigma", type=_finite, default=2.0, metavar="PX")
-    r.add_argument(
-        "--occlusion", choices=["none", "depth", "cutting"], default="none", help="dot occlusion"
-    )
-    r.add_argument("--mask", default=None, help="masking preset, e.g. ankles-only")
-    r.add_argument("--projection", choices=["orthographic", "perspective"], default="orthographic")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--out", required=True, metavar="VIDEO")
-
-    t = add(
-        "track",
-        "track the dots of a point-light video into labelled joints (image coordinates)",
-        """
-gaitfit track walker.avi --out tracks.csv
-""",
-    )
-    t.add_argument("video")
-    t.add_argument("--out", required=True, metavar="TRACKS.csv")
-
-    a = add(
-        "analyze",
-        "fit the walker to videos or trajectory files and report the indices",
-        """
-gaitfit analyze data/synthetic/1.10-4.00.csv
-gaitfit analyze walker.avi --json -
-gaitfit analyze ../shared/data/external/cmu-mocap/02_01.c3d --json result.json
-gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
-""",
-    )
-    a.add_argument("inputs", nargs="+", metavar="INPUT")
-    a.add_argument("--json", default=None, metavar="FILE|-")
-    a.add_argument("--jsonl", default=None, metavar="FILE|-")
-    a.add_argument("--plot", default=None, metavar="OUT.png")
-    a.add_argument("--period", type=_positive, default=None, metavar="SECONDS")
-    a.add_argument("--joints", default=None, help="comma-separated subset of joints to fit")
-    a.add_argument("--asf", default=None, help="skeleton .asf for an .amc input")
-
-    rt = add(
-        "roundtrip",
-        "synthesize -> (render -> track) -> fit, and compare with the truth",
-        """
-gaitfit roundtrip --pattern 1.10-4.00 --json -
-gaitfit roundtrip --pattern 0.98-0.25 --azimuth 45 --noise 3 --json -
-""",
-    )
-    rt.add_argument("--pattern", required=True)
-    rt.add_argument("--exaggerate", type=_finite, default=0.0, metavar="PCT")
-    rt.add_argument("--azimuth", type=_finite, default=None, metavar="DEG")
-    rt.add_argument("--noise", type=_finite, default=0.0, metavar="SD")
-    rt.add_argument("--cycles", type=_finite, default=3.0)
-    rt.add_argument("--seed", type=int, default=0)
-    rt.add_argument("--json", default=None, metavar="FILE|-")
-
-    rp = add(
-        "report",
-        "one self-contained HTML page with plots and the table",
-        """
-gaitfit report data/synthetic/1.10-4.00.csv --out report.html
-""",
-    )
-    rp.add_argument("input")
-    rp.add_argument("--out", required=True)
-
-    b = add(
-        "batch",
-        "fit many inputs on Dask; one JSON line per input, resumable",
-        """
-gaitfit batch data/synthetic/*.csv --out results.jsonl
-gaitfit batch inputs.txt --out results.jsonl --resume
-gaitfit batch clips/ --out results.jsonl --scheduler tcp://127.0.0.1:8786
-""",
-    )
-    b.add_argument("inputs", nargs="+")
-    b.add_argument("--out", required=True)
-    b.add_argument("--resume", action="store_true")
-    b.add_argument("--scheduler", default=None, metavar="ADDRESS")
-    b.add_argument("--workers", type=int, default=None)
+    for add_options, _run in _SUBCOMMANDS.values():
+        add_options(sub)
     return p
 
 
@@ -377,14 +521,16 @@ def _cmd_batch(args) -> int:
     )
 
 
-_COMMANDS = {
-    "synth": _cmd_synth,
-    "render": _cmd_render,
-    "track": _cmd_track,
-    "analyze": _cmd_analyze,
-    "roundtrip": _cmd_roundtrip,
-    "report": _cmd_report,
-    "batch": _cmd_batch,
+#: name -> (adds its options to the parser, runs it); the order of ``gaitfit --help``.
+#: A new subcommand is one ``_add_<name>`` function, one ``_cmd_<name>`` and one row here.
+_SUBCOMMANDS = {
+    "synth": (_add_synth, _cmd_synth),
+    "render": (_add_render, _cmd_render),
+    "track": (_add_track, _cmd_track),
+    "analyze": (_add_analyze, _cmd_analyze),
+    "roundtrip": (_add_roundtrip, _cmd_roundtrip),
+    "report": (_add_report, _cmd_report),
+    "batch": (_add_batch, _cmd_batch),
 }
 
 
@@ -400,7 +546,7 @@ def main(argv=None) -> int:
         runtime.configure(fast=one)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", category=DeprecationWarning)
-            return int(_COMMANDS[args.command](args) or 0)
+            return int(_SUBCOMMANDS[args.command][1](args) or 0)
     except GaitfitError as e:
         msg = " ".join(str(e).split())
         print(f"gaitfit: error: {msg}", file=sys.stderr)

@@ -11,8 +11,8 @@ Bad input of any kind raises :class:`~gaitfit.errors.GaitfitError`.  Writers (C3
 are atomic and store any Trajectory (markers named by its joints); see ``_c3d`` and
 ``_trc`` for the precision of a round trip.
 
-Registered in :data:`gaitfit.io.READERS`: ``.c3d .trc .bvh .amc .txt`` (KinectGait);
-in :data:`gaitfit.io.WRITERS`: ``.c3d .trc``.
+Listed in :data:`gaitfit.io.FORMATS` (the one registry; this module registers nothing):
+readers ``.c3d .trc .bvh .amc .txt`` (KinectGait), writers ``.c3d .trc``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import numpy as np
 
 from ..core.trajectory import JOINTS, Trajectory
 from ..errors import GaitfitError
-from . import READERS, WRITERS
 from ._asfamc import amc_positions, parse_amc, parse_asf
 from ._bvh import bvh_positions, parse_bvh
 from ._c3d import read_c3d_points, write_c3d
@@ -367,8 +366,3 @@ def read_mocap(path, **kwargs) -> tuple[Trajectory, MocapInfo]:
         )
     return _READ[suffix](path, **kwargs)
 
-
-READERS.update(
-    {".c3d": read_c3d, ".trc": read_trc, ".bvh": read_bvh, ".amc": read_amc, ".txt": read_kinect}
-)
-WRITERS.update({".c3d": write_c3d, ".trc": write_trc})

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from gaitfit.core.trajectory import JOINTS, Trajectory
 from gaitfit.errors import GaitfitError
-from gaitfit.io._mocap import read_amc, read_bvh, read_c3d, read_kinect, read_trc, write_trc
+from gaitfit.io import read_amc, read_bvh, read_c3d, read_kinect, read_trc, write_trc
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
 CMU = DATA / "cmu-mocap"

@@ -17,9 +17,10 @@ import pytest
 
 from gaitfit.core.trajectory import JOINTS, Trajectory
 from gaitfit.errors import GaitfitError
-from gaitfit.io import READERS, WRITERS, read_trajectory, write_trajectory
-from gaitfit.io._mocap import (
+from gaitfit.io import (
     CMU_UNIT_M,
+    READERS,
+    WRITERS,
     detect_up_axis,
     hip_joint_centres,
     read_amc,
@@ -27,9 +28,11 @@ from gaitfit.io._mocap import (
     read_c3d,
     read_kinect,
     read_mocap,
+    read_trajectory,
     read_trc,
     write_c3d,
     write_trc,
+    write_trajectory,
 )
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
