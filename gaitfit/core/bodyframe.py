@@ -1,27 +1,73 @@
-"""The body frame from the joints: up, the body axis, and the gait period.
+"""The body frame from the joints: up, lateral, forward, heading, gait period and phase.
 
-One module for "which way is up, which way is the walker going, how long is a cycle",
-read off joint positions ``(frames, 13, dim)`` in canonical order (:data:`gaitfit.JOINTS`),
-any units; NaN = missing.  ``up`` arguments are an axis index (0/1/2), a vector, or
-``None`` = the signed coordinate axis nearest to the mean ankle->head direction.
+The ONE place for "which way is up, which way is the walker going, how long is a cycle,
+where in the cycle is it", read off joint positions ``(frames, 13, dim)`` in canonical
+order (:data:`gaitfit.JOINTS`) or a :class:`~gaitfit.Trajectory`, any units, any
+orientation; NaN = missing.  Conventions (those of :mod:`gaitfit.model.walker`, whose
+body world frame is x forward, y up, z right):
+
+- ``up``: unit vector; ``up`` arguments are an axis index (0/1/2), a vector, or ``None``
+  = the signed coordinate axis nearest to the mean ankle->head direction
+  (:func:`up_vector`; :func:`body_axis` is the unsnapped direction).
+- ``lateral``: unit *horizontal* (up removed) right-minus-left direction of the shoulder
+  and hip lines (:data:`TORSO_PAIRS`), per frame (:func:`lateral_series`) or mean
+  (:func:`lateral_axis`).
+- ``forward = up x lateral``: with up = y and lateral = z this is x, as in the model.
+- ``heading``: angle (radians) of the forward direction about ``up`` by the right-hand
+  rule (positive = turning left, seen from above), measured from the data's first
+  horizontal coordinate axis (:func:`heading_zero`: +x unless x is up, then +y); a
+  thesis walker walking along +x has heading 0.  :func:`heading` is the mean heading,
+  :func:`heading_series` the per-frame one (unwrapped).
+- period (s): :func:`estimate_period`, the autocorrelation of the forward ankle
+  separation; phase (cycles, in [0, 1)): :func:`gait_phase`, the gait phase at time 0 of
+  the time axis, 0 = right-foot-forward double support, as ``WalkerParams.phase``
+  (``phi(t) = phase + t / period``).
+- :func:`body_frame` returns all of them at once as a :class:`BodyFrame`.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import GaitfitError
 from .trajectory import JOINT_INDEX, Trajectory
 
-__all__ = ["positions_array", "up_vector", "body_axis", "estimate_period"]
+__all__ = [
+    "BodyFrame",
+    "TORSO_PAIRS",
+    "LIMB_PAIRS",
+    "positions_array",
+    "up_vector",
+    "body_axis",
+    "lateral_series",
+    "lateral_axis",
+    "forward_axis",
+    "travel_direction",
+    "heading_zero",
+    "heading",
+    "heading_series",
+    "gait_phase",
+    "body_frame",
+    "estimate_period",
+]
 
 _RS, _LS = JOINT_INDEX["r_shoulder"], JOINT_INDEX["l_shoulder"]
 _RH, _LH = JOINT_INDEX["r_hip"], JOINT_INDEX["l_hip"]
 _RA, _LA = JOINT_INDEX["r_ankle"], JOINT_INDEX["l_ankle"]
 _HEAD = JOINT_INDEX["head"]
+
+#: right/left joint pairs whose right-minus-left line gives the lateral direction.
+TORSO_PAIRS: tuple[tuple[str, str], ...] = (("r_shoulder", "l_shoulder"), ("r_hip", "l_hip"))
+#: the torso pairs and the limbs' (knees, ankles, elbows), for partial joint sets.
+LIMB_PAIRS: tuple[tuple[str, str], ...] = TORSO_PAIRS + (
+    ("r_knee", "l_knee"),
+    ("r_ankle", "l_ankle"),
+    ("r_elbow", "l_elbow"),
+)
 
 
 def positions_array(data) -> np.ndarray:
@@ -82,6 +128,237 @@ def body_axis(data) -> np.ndarray:
             "cannot find the up direction from these joints; pass the vertical axis (up=)"
         )
     return d
+
+
+def _need_3d(p: np.ndarray, what: str) -> None:
+    if p.shape[2] != 3:
+        raise GaitfitError(f"{what} needs 3D joint positions, these are {p.shape[2]}D")
+
+
+def _horizontal_unit(v: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``v`` (..., 3) with its component along ``u`` removed, normalised (NaN if ~0)."""
+    h = v - (v @ u)[..., None] * u
+    n = np.linalg.norm(h, axis=-1, keepdims=True)
+    with np.errstate(all="ignore"):
+        return h / np.where(n > 1e-12, n, np.nan)
+
+
+def lateral_series(data, up=None, *, pairs=TORSO_PAIRS) -> np.ndarray:
+    """Per-frame unit horizontal right-minus-left direction ``(frames, 3)``.
+
+    Each pair's line ``right - left`` has its up component removed and is normalised;
+    the pairs seen in a frame are averaged and the mean normalised again.  NaN in frames
+    where no pair is seen.  3D only.
+    """
+    p = positions_array(data)
+    _need_3d(p, "the lateral direction")
+    u = up_vector(p, up)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        parts = [_horizontal_unit(p[:, JOINT_INDEX[a]] - p[:, JOINT_INDEX[b]], u) for a, b in pairs]
+        lat = np.nanmean(np.stack(parts, 0), axis=0)
+    return _horizontal_unit(lat, u)
+
+
+def lateral_axis(data, up=None, *, pairs=TORSO_PAIRS) -> np.ndarray:
+    """Mean unit horizontal right-minus-left direction ``(3,)`` over the frames.
+
+    Raises GaitfitError when no pair is ever seen or the walker's lateral lines cancel
+    (a walk that turns right round)."""
+    p = positions_array(data)
+    u = up_vector(p, up)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        m = np.nanmean(lateral_series(p, u, pairs=pairs), axis=0)
+    n = np.linalg.norm(m)
+    if not np.all(np.isfinite(m)) or n < 1e-6:
+        names = ", ".join(f"{a}/{b}" for a, b in pairs)
+        raise GaitfitError(
+            f"cannot find the walker's lateral direction: no left/right pair ({names}) "
+            "in any frame, or the walk turns right round; give joints of both sides"
+        )
+    return _horizontal_unit(m / n, u)
+
+
+def forward_axis(data, up=None, *, pairs=TORSO_PAIRS) -> np.ndarray:
+    """Mean unit forward direction ``up x lateral`` ``(3,)`` (the model's +x)."""
+    p = positions_array(data)
+    u = up_vector(p, up)
+    return np.cross(u, lateral_axis(p, u, pairs=pairs))
+
+
+def travel_direction(data, up=None) -> np.ndarray:
+    """Unit horizontal direction of travel ``(3,)``: the mean frame-to-frame displacement
+    of the joints' centroid (the fallback when no left/right pair is seen)."""
+    p = positions_array(data)
+    _need_3d(p, "the direction of travel")
+    u = up_vector(p, up)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        v = np.nanmean(np.diff(np.nanmean(p, axis=1), axis=0), axis=0)
+    if not np.all(np.isfinite(v)) or np.linalg.norm(v - (v @ u) * u) < 1e-12:
+        raise GaitfitError("cannot find the walking direction: the walker does not travel")
+    return _horizontal_unit(v, u)
+
+
+def heading_zero(up) -> np.ndarray:
+    """The direction of heading 0 for a unit ``up`` (3,): the first coordinate axis not
+    within 25 deg of up (+x, or +y when x is up), made horizontal."""
+    u = np.asarray(up, float)
+    k = next(i for i in range(3) if abs(u[i]) < 0.9)
+    return _horizontal_unit(np.eye(3)[k], u)
+
+
+def _angle_about(v: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Angle (radians) of horizontal ``v`` (..., 3) about ``u`` from :func:`heading_zero`."""
+    e0 = heading_zero(u)
+    e1 = np.cross(u, e0)  # e0 turned +90 deg about up
+    return np.arctan2(v @ e1, v @ e0)
+
+
+def heading(data, up=None, *, pairs=TORSO_PAIRS) -> float:
+    """Mean heading (radians, in (-pi, pi]): the angle of :func:`forward_axis` about up
+    (right-hand rule, positive = to the left) from :func:`heading_zero`."""
+    p = positions_array(data)
+    u = up_vector(p, up)
+    return float(_angle_about(forward_axis(p, u, pairs=pairs), u))
+
+
+def heading_series(data, up=None, *, pairs=TORSO_PAIRS) -> np.ndarray:
+    """Per-frame heading ``(frames,)`` (radians, same convention as :func:`heading`),
+    unwrapped over the frames where a pair is seen (NaN elsewhere); the first of them
+    lies in (-pi, pi].  It includes the torso's own yaw oscillation (a few degrees)."""
+    p = positions_array(data)
+    u = up_vector(p, up)
+    lat = lateral_series(p, u, pairs=pairs)
+    ang = _angle_about(np.cross(u, lat), u)
+    ok = np.isfinite(ang)
+    out = np.full(ang.shape, np.nan)
+    out[ok] = np.unwrap(ang[ok])
+    return out
+
+
+def gait_phase(data, period_s: float, *, fps: float | None = None, up=None) -> float:
+    """Gait phase (cycles, in [0, 1)) at time 0 of the time axis: 0 = right-foot-forward
+    double support, ``phi(t) = phase + t / period_s`` as ``WalkerParams.phase``.
+
+    The forward ankle separation ``(r_ankle - l_ankle) . forward`` (per-frame forward,
+    3D; the direction of travel in 2D, which is taken as a side view) is fitted by its
+    first harmonic ``R cos(2 pi (t / period_s + phase))``, the maximum being right foot
+    forward.  Times are a Trajectory's ``times`` (else ``arange / fps``).
+    """
+    times = None
+    if isinstance(data, Trajectory):
+        fps = data.fps if fps is None else fps
+        times = np.asarray(data.times, float)
+    p = positions_array(data)
+    if times is None:
+        if fps is None:
+            raise GaitfitError("gait_phase needs fps (or a Trajectory)")
+        times = np.arange(p.shape[0]) / float(fps)
+    if not (np.isfinite(period_s) and period_s > 0):
+        raise GaitfitError(f"the gait period must be > 0 s, got {period_s}")
+    sep = p[:, _RA] - p[:, _LA]
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if p.shape[2] == 3:
+            u = up_vector(p, up)
+            try:
+                fwd = np.cross(u, lateral_series(p, u, pairs=TORSO_PAIRS))
+                mean = forward_axis(p, u)
+            except GaitfitError:
+                fwd = mean = travel_direction(p, u)
+            fwd = np.where(np.all(np.isfinite(fwd), -1, keepdims=True), fwd, mean)
+            x = np.sum(sep * fwd, -1)
+        else:
+            k = 1 - int(up) if up is not None and np.ndim(up) == 0 else 0
+            travel = np.nanmean(np.diff(np.nanmean(p[..., k], axis=1)))
+            x = sep[:, k] * (1.0 if not travel < 0 else -1.0)
+    ok = np.isfinite(x)
+    if ok.sum() < 4:
+        raise GaitfitError("cannot find the gait phase: the ankles are seen in too few frames")
+    w = 2.0 * math.pi / period_s
+    A = np.stack([np.cos(w * times[ok]), np.sin(w * times[ok]), np.ones(ok.sum())], -1)
+    c, *_ = np.linalg.lstsq(A, x[ok], rcond=None)
+    # x ~ R cos(w t - d): maximum (right foot forward, phase 0) at t* = d / w
+    d = math.atan2(c[1], c[0])
+    return float((-(d / w) / period_s) % 1.0)
+
+
+@dataclass(frozen=True)
+class BodyFrame:
+    """Where the walker is and goes, from its joints (see the module's conventions).
+
+    Attributes:
+        up, lateral, forward: unit ``(3,)`` vectors in data axes (lateral and forward
+            horizontal, ``forward = up x lateral``).
+        heading: mean heading, radians; heading_series: ``(frames,)`` radians.
+        period_s: gait period, seconds (None when not asked for and no fps).
+        phase: gait phase at time 0, cycles (None with ``period_s``).
+        lateral_from: ``"pairs"`` (left/right joints) or ``"travel"`` (no pair seen:
+            from the direction of travel).
+    """
+
+    up: np.ndarray
+    lateral: np.ndarray
+    forward: np.ndarray
+    heading: float
+    heading_series: np.ndarray
+    period_s: float | None
+    phase: float | None
+    lateral_from: str
+
+    @property
+    def axes(self) -> np.ndarray:
+        """``(3, 3)`` rotation whose columns are forward, up, lateral: body (x forward,
+        y up, z right) -> data axes."""
+        return np.stack([self.forward, self.up, self.lateral], -1)
+
+
+def body_frame(
+    data, fps: float | None = None, *, up=None, period_s: float | None = None, pairs=None
+) -> BodyFrame:
+    """Up, lateral, forward, heading, period and phase of a 3D walker in one call.
+
+    ``pairs``: the left/right pairs for the lateral direction; default the shoulders and
+    hips (:data:`TORSO_PAIRS`), else, none of them seen, those and the limbs'
+    (:data:`LIMB_PAIRS`: the ankle line's stride makes that lateral a few degrees less
+    exact); with no pair seen, lateral = forward x up from the direction of travel.  The period is estimated (:func:`estimate_period`) unless given;
+    without fps (and no Trajectory) period and phase are None.
+    """
+    if isinstance(data, Trajectory):
+        fps = data.fps if fps is None else fps
+    p = positions_array(data)
+    _need_3d(p, "the body frame")
+    u = up_vector(p, up)
+    lat = None
+    for group in (TORSO_PAIRS, LIMB_PAIRS) if pairs is None else (pairs,):
+        try:
+            lat = lateral_axis(p, u, pairs=group)
+        except GaitfitError:
+            continue
+        source, series = "pairs", heading_series(p, u, pairs=group)
+        break
+    if lat is None:
+        fwd = travel_direction(p, u)
+        lat, source = np.cross(fwd, u), "travel"
+        series = np.full(p.shape[0], float(_angle_about(fwd, u)))
+    fwd = np.cross(u, lat)
+    if period_s is None and fps is not None:
+        period_s = estimate_period(p, fps)
+    phase = None
+    if period_s is not None:
+        phase = gait_phase(data if isinstance(data, Trajectory) else p, period_s, fps=fps, up=u)
+    return BodyFrame(
+        up=u,
+        lateral=lat,
+        forward=fwd,
+        heading=float(_angle_about(fwd, u)),
+        heading_series=series,
+        period_s=None if period_s is None else float(period_s),
+        phase=phase,
+        lateral_from=source,
+    )
 
 
 def _forward_separation(p, sep):
