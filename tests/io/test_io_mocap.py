@@ -31,8 +31,8 @@ from gaitfit.io import (
     read_trajectory,
     read_trc,
     write_c3d,
-    write_trc,
     write_trajectory,
+    write_trc,
 )
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
