@@ -398,7 +398,9 @@ def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s
     p = positions_array(data)
     sep = p[:, _RA] - p[:, _LA]
     # the component of the ankle separation with the largest variance (the forward one)
-    var = np.nanvar(sep, axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: tested below
+        var = np.nanvar(sep, axis=0)
     if not np.any(np.isfinite(var)):
         # fall back: wrists, knees
         raise GaitfitError("cannot estimate the gait period: the ankles are never both seen")
