@@ -38,7 +38,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--video", action="store_true", help="analyse a bundled video")
     ap.add_argument("--runs", type=int, default=3, help="runs on the warm cache")
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--json", action="store_true", help="also print the timings as JSON")
     a = ap.parse_args(argv)
     if a.video:
         target = sorted((ROOT / "data" / "synthetic" / "videos").glob("*.mkv"))[0]

@@ -137,7 +137,9 @@ gaitfit render walker.csv --azimuth 0 --elevation 10 --size 640x480 --noise 3 --
         default="orthographic",
         help="camera projection (default orthographic)",
     )
-    r.add_argument("--size", default="640x480", metavar="WxH", help="image size in pixels (default 640x480)")
+    r.add_argument(
+        "--size", default="640x480", metavar="WxH", help="image size in pixels (default 640x480)"
+    )
     # what is drawn (the place for --actor and its options)
     r.add_argument(
         "--dot-sigma",
@@ -226,7 +228,11 @@ gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
         help="gait period in seconds (default: estimated from the ankles)",
     )
     a.add_argument("--joints", default=None, help="comma-separated subset of joints to fit")
-    a.add_argument("--asf", default=None, help="skeleton .asf for an .amc input")
+    a.add_argument(
+        "--asf",
+        default=None,
+        help="skeleton .asf for an .amc input (default: <subject>.asf beside it)",
+    )
 
 
 def _add_roundtrip(sub) -> None:

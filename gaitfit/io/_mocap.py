@@ -365,4 +365,3 @@ def read_mocap(path, **kwargs) -> tuple[Trajectory, MocapInfo]:
             f"{', '.join(sorted(_READ))}"
         )
     return _READ[suffix](path, **kwargs)
-
