@@ -9,6 +9,7 @@ periodogram (scipy), the phase against the synthesized ``WalkerParams.phase``.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -197,3 +198,42 @@ def test_heading_zero_is_horizontal():
     for up in ([0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0], [0, 0, -1.0]):
         e0 = bf.heading_zero(np.array(up))
         assert abs(e0 @ up) < 1e-12 and np.linalg.norm(e0) == pytest.approx(1.0)
+
+
+EXTERNAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
+CMU_WALKS = ["02_01.c3d", "07_01.bvh", "08_02.bvh", "16_58.bvh", "35_01.amc", "39_10.bvh"]
+
+
+def _movavg(x, w):
+    return np.convolve(x, np.ones(w) / w, mode="same")
+
+
+@pytest.mark.skipif(not EXTERNAL.is_dir(), reason=f"{EXTERNAL} is not checked out")
+@pytest.mark.parametrize("name", CMU_WALKS)
+def test_real_straight_walks(name):
+    """CMU walks (Z-up C3D in mm, Y-up BVH/AMC in m): the forward axis is the direction
+    of travel, the per-frame heading follows the pelvis path's tangent (both smoothed
+    over one cycle; measured 0.4-3.9 deg median), and the period agrees with a
+    Lomb-Scargle periodogram of the forward ankle separation (measured within 1.7 %
+    on these 2.3-2.8 cycle recordings)."""
+    from gaitfit import io
+
+    tr = io.read_trajectory(EXTERNAL / "cmu-mocap" / name)
+    p = np.asarray(tr.positions, float)
+    frame = bf.body_frame(tr)
+    assert frame.lateral_from == "pairs"
+    assert frame.forward @ bf.travel_direction(tr) > 0.99
+    # heading vs the path tangent
+    w = int(round(frame.period_s * tr.fps))
+    pel = 0.5 * (p[:, JOINT_INDEX["r_hip"]] + p[:, JOINT_INDEX["l_hip"]])
+    v = np.stack([_movavg(c, w) for c in np.gradient(pel, axis=0).T], -1)
+    e0 = bf.heading_zero(frame.up)
+    tangent = np.arctan2(v @ np.cross(frame.up, e0), v @ e0)
+    h = _movavg(frame.heading_series, w)
+    d = np.degrees(_circ(h - tangent, 0.0, 2 * math.pi))[w:-w]
+    assert np.median(np.abs(d)) < 5.0
+    # the period against Lomb-Scargle
+    sep = (p[:, JOINT_INDEX["r_ankle"]] - p[:, JOINT_INDEX["l_ankle"]]) @ frame.forward
+    ls = _lomb_scargle_period(sep, np.asarray(tr.times))
+    assert frame.period_s == pytest.approx(ls, rel=0.03)
+    assert 0.9 < frame.period_s < 1.3
