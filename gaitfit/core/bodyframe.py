@@ -202,8 +202,8 @@ def travel_direction(data, up=None) -> np.ndarray:
 
 
 def heading_zero(up) -> np.ndarray:
-    """The direction of heading 0 for a unit ``up`` (3,): the first coordinate axis not
-    within 25 deg of up (+x, or +y when x is up), made horizontal."""
+    """The direction of heading 0 for a unit ``up`` (3,): the first coordinate axis more
+    than 26 deg from up (``|up[k]| < 0.9``: +x, or +y when x is up), made horizontal."""
     u = np.asarray(up, float)
     k = next(i for i in range(3) if abs(u[i]) < 0.9)
     return _horizontal_unit(np.eye(3)[k], u)
@@ -285,7 +285,7 @@ def gait_phase(data, period_s: float, *, fps: float | None = None, up=None) -> f
     return float((-(d / w) / period_s) % 1.0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BodyFrame:
     """Where the walker is and goes, from its joints (see the module's conventions).
 
@@ -294,7 +294,7 @@ class BodyFrame:
             horizontal, ``forward = up x lateral``).
         heading: mean heading, radians; heading_series: ``(frames,)`` radians.
         period_s: gait period, seconds (None when not asked for and no fps).
-        phase: gait phase at time 0, cycles (None with ``period_s``).
+        phase: gait phase at time 0, cycles (None when ``period_s`` is).
         lateral_from: ``"pairs"`` (left/right joints) or ``"travel"`` (no pair seen:
             from the direction of travel).
     """
