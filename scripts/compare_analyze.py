@@ -46,6 +46,15 @@ def run(paths: list[Path]) -> list[dict]:
     return rows
 
 
+def _where(name: str) -> str:
+    """An input path relative to its checkout, so that another checkout compares equal."""
+    parts = Path(name).parts
+    for anchor in ("external", "synthetic"):
+        if anchor in parts:
+            return "/".join(parts[parts.index(anchor) :])
+    return name
+
+
 def diff(a, b, path: str, rtol: float, out: list[str]) -> None:
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
@@ -83,6 +92,8 @@ def main() -> None:
         print(f"recorded {len(rows)} results in {target}")
         return
     base = json.loads(target.read_text())
+    for row in base + rows:
+        row["input"] = _where(row.get("input", ""))
     problems: list[str] = []
     diff(base, rows, "", args.rtol, problems)
     for p in problems:
