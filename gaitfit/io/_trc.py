@@ -14,18 +14,24 @@ OpenSim convention::
 
 Tab separated (the reader also accepts runs of spaces in the header lines); an empty cell
 or ``NaN`` is a missing value.  Positions keep the file's axes (OpenSim: Y up) and units.
+
+Exactly ``NumFrames`` data rows are read.  Rows after them (OpenSim's example trials end
+with rows of bare tabs) are ignored with one :class:`~gaitfit.errors.GaitfitWarning`; a
+file with fewer rows than declared, or a row without a Time or with a non-number inside
+the declared frames, is rejected.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..core.trajectory import Trajectory
-from ..errors import GaitfitError
+from ..errors import GaitfitError, GaitfitWarning
 from .atomic import atomic_path
 
 __all__ = ["read_trc_points", "write_trc"]
@@ -87,9 +93,27 @@ def read_trc_points(path) -> tuple[list[str], np.ndarray, np.ndarray, float, str
     if len(set(names)) != len(names):
         raise _bad(path, "duplicate marker names on line 4")
     ncol = 2 + 3 * n_markers
-    rows = [ln for ln in lines[5:] if ln.strip()]
+    n_frames = int(n_frames)
+    if n_frames < 1:
+        raise _bad(path, f"NumFrames is {n_frames}; it must be at least 1")
+    body = lines[5:]
+    while body and not body[0].strip():  # the optional blank line after the header
+        body.pop(0)
+    # rows: every line up to the last one with content; empty lines ("") are skipped
+    # anywhere, a line of only tabs/spaces inside the declared frames is a row (and is
+    # rejected below for having no Time)
+    while body and not body[-1].strip():
+        body.pop()
+    rows = [ln for ln in body if ln.rstrip("\r")]
     if not rows:
         raise GaitfitError(f"{path}: TRC file has a header but no data rows")
+    extra = rows[n_frames:]
+    rows = rows[:n_frames]
+    if len(rows) < n_frames:
+        raise _bad(
+            path,
+            f"NumFrames is {n_frames} but there are only {len(rows)} data rows (truncated file?)",
+        )
     table = np.full((len(rows), ncol), np.nan)
     for r, ln in enumerate(rows):
         cells = ln.split("\t")
@@ -99,17 +123,24 @@ def read_trc_points(path) -> tuple[list[str], np.ndarray, np.ndarray, float, str
             cells.pop()
         if len(cells) > ncol:
             raise _bad(path, f"data row {r + 1} has {len(cells)} cells, expected {ncol}")
-        if len(cells) < 2:
+        if len(cells) < 2 or not cells[1].strip():
             raise _bad(path, f"data row {r + 1} has no Frame#/Time")
         for c, cell in enumerate(cells):
             cell = cell.strip()
             if not cell or cell.lower() == "nan":
                 continue
             table[r, c] = _num(path, cell, f"row {r + 1} value")
-    if len(rows) != int(n_frames):
-        raise _bad(
-            path,
-            f"NumFrames is {int(n_frames)} but there are {len(rows)} data rows (truncated file?)",
+    if extra:
+        n_filler = sum(1 for ln in extra if not ln.strip())
+        what = (
+            "filler rows of tabs"
+            if n_filler == len(extra)
+            else f"rows ({n_filler} of them blank filler)"
+        )
+        warnings.warn(
+            f"{path.name}: {len(extra)} {what} after the declared NumFrames {n_frames} ignored",
+            GaitfitWarning,
+            stacklevel=2,
         )
     times = table[:, 1]
     if not np.all(np.isfinite(times)):
