@@ -1,0 +1,202 @@
+"""The direct, model-free 3D estimator (gaitfit.direct) against walkers of known parameters,
+its bootstrap stderr against the truth, and real CMU walks against the independent
+measurement in ../shared/data/external/README.md."""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitfit.core.trajectory import Trajectory
+from gaitfit.direct import direct_indices, direct_series, hip_points_unreliable, refine_period
+from gaitfit.errors import GaitfitError
+from gaitfit.io import read_trajectory
+from gaitfit.model.patterns import pattern
+from gaitfit.model.walker import synthesize
+
+# the repository's ../shared/data/external; GAITFIT_EXTERNAL overrides it (a worktree)
+EXTERNAL = Path(
+    os.environ.get(
+        "GAITFIT_EXTERNAL",
+        Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external",
+    )
+)
+TORSO_MM = 500.0
+# body world frame (x forward, y up, z right) -> a z-up lab frame
+Y_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def _rot(axis: int, deg: float) -> np.ndarray:
+    a = np.radians(deg)
+    c, s = np.cos(a), np.sin(a)
+    i, j = [k for k in range(3) if k != axis]
+    R = np.eye(3)
+    R[i, i] = R[j, j] = c
+    R[i, j], R[j, i] = -s, s
+    return R
+
+
+def _walker(name: str, *, cycles=3.3, fps=60.0, **kw):
+    P = pattern(name, torso_length=TORSO_MM, **kw)
+    return P, synthesize(P, fps=fps, cycles=cycles, units="mm")
+
+
+def _lab(tr: Trajectory, R: np.ndarray, offset=(1234.0, -567.0, 89.0)) -> Trajectory:
+    """A rigid copy in another lab frame (rows of R are the new axes)."""
+    return tr.with_positions(np.asarray(tr.positions) @ R.T + np.asarray(offset))
+
+
+def _arc(tr: Trajectory, turn_deg: float) -> Trajectory:
+    """The straight walk bent onto a left-turning arc of ``turn_deg`` in total: each frame
+    is moved rigidly (rotation about the vertical, body frame y) so that its forward axis
+    follows the arc's tangent; the walker's own angles are unchanged."""
+    p = np.asarray(tr.positions)
+    hip_x = 0.5 * (p[:, 7, 0] + p[:, 8, 0])
+    t = np.asarray(tr.times)
+    xc = np.polyval(np.polyfit(t, hip_x, 1), t)  # uniform forward progress
+    rho = (xc[-1] - xc[0]) / np.radians(turn_deg)
+    th = (xc - xc[0]) / rho
+    out = np.empty_like(p)
+    for k in range(len(t)):
+        c, s = np.cos(th[k]), np.sin(th[k])
+        Ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        local = p[k] - np.array([xc[k], 0.0, 0.0])
+        arc = np.array([rho * np.sin(th[k]), 0.0, -rho * (1 - np.cos(th[k]))])
+        out[k] = local @ Ry.T + arc
+    return tr.with_positions(out)
+
+
+def _check_exact(d, P, *, tol_deg=0.1):
+    sh, hp = np.asarray(P.shoulder_rotation_deg), np.asarray(P.hip_rotation_deg)
+    for part, truth in (("shoulder_rotation_deg", sh), ("hip_rotation_deg", hp)):
+        for i, ax in enumerate("xy"):
+            got = d[part][ax]["value"]
+            assert abs(got - truth[i]) < tol_deg, (part, ax, got, truth[i])
+    assert abs(d["torsion_ratio"]["value"] / float(P.torsion_ratio) - 1) < 0.01
+    assert abs(d["cm"]["value"] - float(P.cm)) < 1e-3
+    assert abs(d["shoulder_hip_ratio"]["value"] - float(P.shoulder_hip_ratio)) < 1e-3
+    assert abs(d["period_s"]["value"] - float(P.period_s)) < 1e-3
+    # the shoulders' peak lean through the torso line and Cm (module docstring)
+    assert abs(d["shoulder_rotation_deg"]["z"]["value"] - sh[2]) < 0.1
+    assert d["hip_rotation_deg"]["z"]["value"] is None
+    assert abs(abs(d["yaw_phase_deg"]["value"]) - 180.0) < 1.0  # counter-rotation
+
+
+@pytest.mark.parametrize("name", ["1.10-4.00", "0.98-0.25", "1.04-1.00", "table2-female"])
+def test_thesis_walkers_read_back_their_parameters(name):
+    P, tr = _walker(name)
+    _check_exact(direct_indices(tr, n_boot=0), P)
+
+
+def test_turned_tilted_z_up_and_turning_walker():
+    """mm, z-up lab frame, turned 35 deg and tilted 8 deg (the lab's axes not level), and
+    a walker turning 40 deg over four cycles: still within 0.1 deg."""
+    P, tr = _walker("1.10-4.00", cycles=4.2)
+    R = _rot(0, 8.0) @ _rot(2, 35.0) @ Y_TO_Z_UP
+    _check_exact(direct_indices(_lab(tr, R), n_boot=0), P)
+    turning = _lab(_arc(tr, 40.0), _rot(2, -70.0) @ Y_TO_Z_UP)
+    d = direct_indices(turning, n_boot=0)
+    _check_exact(d, P)
+    # without the local heading (a fixed one) the turn would leak into the yaw: the
+    # whole-trial heading change is far larger than the hip yaw
+    assert 40.0 > 10 * float(np.asarray(P.hip_rotation_deg)[1])
+
+
+def test_bootstrap_stderr_covers_the_truth():
+    """50 noisy walkers (8 cycles, 4 mm noise on every joint): the truth lies within one
+    bootstrap stderr about 68 % of the time and within two about 95 %."""
+    P, tr = _walker("1.04-1.00", cycles=8.0, fps=50.0)
+    pos = np.asarray(tr.positions)
+    truth = {
+        "sy": float(np.asarray(P.shoulder_rotation_deg)[1]),
+        "hy": float(np.asarray(P.hip_rotation_deg)[1]),
+        "tr": float(P.torsion_ratio),
+    }
+    z = {k: [] for k in truth}
+    for seed in range(50):
+        rng = np.random.default_rng(1000 + seed)
+        noisy = tr.with_positions(pos + rng.normal(0.0, 4.0, pos.shape))
+        d = direct_indices(noisy, period_s=float(P.period_s), n_boot=200, seed=seed)
+        for k, e in (
+            ("sy", d["shoulder_rotation_deg"]["y"]),
+            ("hy", d["hip_rotation_deg"]["y"]),
+            ("tr", d["torsion_ratio"]),
+        ):
+            z[k].append((e["value"] - truth[k]) / e["stderr"])
+    for k, v in z.items():
+        v = np.abs(np.asarray(v))
+        within1, within2 = np.mean(v < 1), np.mean(v < 2)
+        assert 0.5 <= within1 <= 0.86, (k, within1)
+        assert within2 >= 0.86, (k, within2)
+
+
+def test_refine_period_against_known_period():
+    t = np.arange(400) / 60.0
+    T = 1.137
+    y = 3 * np.sin(2 * np.pi * t / T) + 0.5 * np.cos(4 * np.pi * t / T + 0.3) + 0.01 * t
+    assert abs(refine_period(t, y, 1.10) - T) < 1e-5
+
+
+def test_kinect_hips_withheld_and_2d_rejected():
+    """Hip points 0.2 torso apart that jitter (a Kinect skeleton) carry no hip index."""
+    P, tr = _walker("1.10-4.00")
+    p = np.asarray(tr.positions).copy()
+    mid = 0.5 * (p[:, 7] + p[:, 8])
+    rng = np.random.default_rng(3)
+    half = np.array([0.0, 0.0, 0.1 * TORSO_MM]) + rng.normal(0, 0.03 * TORSO_MM, (len(p), 3))
+    p[:, 7], p[:, 8] = mid + half, mid - half
+    bad = tr.with_positions(p)
+    assert hip_points_unreliable(bad) is not None
+    assert hip_points_unreliable(tr) is None
+    d = direct_indices(bad, n_boot=20)
+    assert d["hip_rotation_deg"]["y"]["value"] is None and d["torsion_ratio"]["value"] is None
+    assert d["cm"]["value"] is None
+    assert abs(d["shoulder_rotation_deg"]["y"]["value"] - 6.504) < 0.3
+    assert any("not hip joint centres" in w for w in d["warnings"])
+    flat = Trajectory.from_array(np.asarray(tr.positions)[..., :2], fps=60.0)
+    with pytest.raises(GaitfitError, match="3D"):
+        direct_indices(flat)
+    with pytest.raises(GaitfitError, match="cycle"):
+        direct_indices(tr.slice(0, 40), period_s=float(P.period_s))
+
+
+_CMU = EXTERNAL / "cmu-mocap"
+# the external README's independent measurement: shoulder yaw, hip yaw, torsion ratio
+_README = {
+    "35_01.amc": (3.88, 3.21, 1.21),
+    "07_01.bvh": (4.52, 6.04, 0.75),
+    "08_02.bvh": (1.71, 7.25, 0.24),
+    "02_01.c3d": (0.97, 6.86, 0.14),
+}
+
+
+@pytest.mark.skipif(not (_CMU / "35_01.amc").exists(), reason="external data not present")
+@pytest.mark.parametrize("name", sorted(_README))
+def test_real_cmu_walks_match_the_independent_measurement(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tr = read_trajectory(_CMU / name)
+    d = direct_indices(tr, n_boot=50)
+    sy, hy, r = _README[name]
+    assert abs(d["shoulder_rotation_deg"]["y"]["value"] - sy) < 0.25
+    assert abs(d["hip_rotation_deg"]["y"]["value"] - hy) < 0.25
+    assert abs(d["torsion_ratio"]["value"] - r) < 0.1 * max(r, 0.5)
+    assert 0.6 < d["cm"]["value"] < 0.7  # joint-centre widths: shoulders ~2x the hips
+    assert d["hip_rotation_deg"]["y"]["stderr"] > 0
+
+
+def test_angle_signs_follow_the_model():
+    """Signs of gaitfit.model: at phase 0 the hip yaw is +A_hy (right hip forward) and the
+    shoulder yaw -A_sy; at phase 1/4 the hip roll is +A_hx (right hip up)."""
+    P, tr = _walker("1.10-4.00")
+    R = _rot(2, 20.0) @ Y_TO_Z_UP
+    ser = direct_series(_lab(tr, R), period_s=float(P.period_s), up=2)
+    sh, hp = np.asarray(P.shoulder_rotation_deg), np.asarray(P.hip_rotation_deg)
+    assert abs(ser["hip"][0, 1] - hp[1]) < 0.02 and abs(ser["shoulder"][0, 1] + sh[1]) < 0.02
+    k = int(round(0.25 * float(P.period_s) * tr.fps))
+    t = np.asarray(tr.times)[k] / float(P.period_s)
+    assert abs(ser["hip"][k, 0] - hp[0] * np.sin(2 * np.pi * t)) < 0.02
