@@ -99,21 +99,23 @@ def read_trc_points(path) -> tuple[list[str], np.ndarray, np.ndarray, float, str
     body = lines[5:]
     while body and not body[0].strip():  # the optional blank line after the header
         body.pop(0)
-    # rows: every line up to the last one with content; empty lines ("") are skipped
-    # anywhere, a line of only tabs/spaces inside the declared frames is a row (and is
-    # rejected below for having no Time)
-    while body and not body[-1].strip():
-        body.pop()
+    # rows: empty lines ("") are skipped anywhere; a line of only tabs/spaces is a row
+    # (inside the declared frames it is rejected below for having no Time; after them it
+    # is OpenSim's filler)
     rows = [ln for ln in body if ln.rstrip("\r")]
+    n_filler = 0
+    while rows and not rows[-1].strip():  # the trailing block of blank (tab) rows
+        rows.pop()
+        n_filler += 1
     if not rows:
         raise GaitfitError(f"{path}: TRC file has a header but no data rows")
-    extra = rows[n_frames:]
-    rows = rows[:n_frames]
     if len(rows) < n_frames:
         raise _bad(
             path,
             f"NumFrames is {n_frames} but there are only {len(rows)} data rows (truncated file?)",
         )
+    n_extra = len(rows) - n_frames
+    rows = rows[:n_frames]
     table = np.full((len(rows), ncol), np.nan)
     for r, ln in enumerate(rows):
         cells = ln.split("\t")
@@ -130,15 +132,14 @@ def read_trc_points(path) -> tuple[list[str], np.ndarray, np.ndarray, float, str
             if not cell or cell.lower() == "nan":
                 continue
             table[r, c] = _num(path, cell, f"row {r + 1} value")
-    if extra:
-        n_filler = sum(1 for ln in extra if not ln.strip())
-        what = (
-            "filler rows of tabs"
-            if n_filler == len(extra)
-            else f"rows ({n_filler} of them blank filler)"
-        )
+    if n_extra or n_filler:
+        what = []
+        if n_extra:
+            what.append(f"{n_extra} data rows")
+        if n_filler:
+            what.append(f"{n_filler} filler rows of tabs")
         warnings.warn(
-            f"{path.name}: {len(extra)} {what} after the declared NumFrames {n_frames} ignored",
+            f"{path.name}: {' and '.join(what)} after the declared NumFrames {n_frames} ignored",
             GaitfitWarning,
             stacklevel=2,
         )
