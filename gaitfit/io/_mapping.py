@@ -80,7 +80,8 @@ _PELVIS_SETS = (("LFWT", "RFWT", "LBWT", "RBWT"), ("LASI", "RASI", "LPSI", "RPSI
 #: What to tell a user whose marker set is not recognised (the CLI's ``--map`` option).
 MAPPING_HELP = (
     "pass --map FILE.json (a JSON object joint -> marker name or list of names to "
-    'average), e.g. {"r_shoulder": "RSHO", "l_shoulder": "LSHO", "r_hip": ["RASI", "RPSI"]}'
+    'average), e.g. {"r_shoulder": "RSHO", "l_shoulder": "LSHO", "r_hip": ["RASI", "RPSI"]} '
+    "(from Python: mapping= the file or a dict)"
 )
 
 #: OpenSim example marker sets (Gait2354 / Gait2392 trials): for each canonical joint the
