@@ -247,7 +247,8 @@ def refine_period(times, signal, period_s: float, *, n_harm: int = 4) -> float:
     """Refine a gait period (s) by least squares: the period in ``period_s x [0.9, 1.1]``
     that minimises the residual of a cubic trend plus ``n_harm`` harmonics fitted to the
     periodic ``signal`` (the forward ankle separation), by golden-section search to
-    1e-6 relative.  Returns ``period_s`` unchanged when the signal has too few frames."""
+    1e-6 relative.  Returns ``period_s`` unchanged when the signal has too few frames or
+    the best period of a 41-point scan lies on the window's edge (no minimum inside)."""
     t = np.asarray(times, float)
     y = np.asarray(signal, float)
     ok = np.isfinite(y)
@@ -266,6 +267,8 @@ def refine_period(times, signal, period_s: float, *, n_harm: int = 4) -> float:
     # coarse scan first (the cost has side minima at other harmonics' alignments)
     grid = np.linspace(a, b, 41)
     k = int(np.argmin([cost(T) for T in grid]))
+    if k in (0, len(grid) - 1):  # no minimum inside the window: keep the estimate
+        return float(period_s)
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
     c, d = b - g * (b - a), a + g * (b - a)
     fc, fd = cost(c), cost(d)
@@ -471,10 +474,6 @@ def direct_indices(
             ct = cutting_torsion_index(p, up=ser["up"])
     except (GaitfitError, IndexError, ValueError):
         ct = None
-    warn.append(
-        "direct hip pitch (z) not measured: the hips' constant tilt cannot be told apart "
-        "from the trunk's lean without the model"
-    )
     return {
         "method": "direct",
         "cm": ent("cm", hip_null or sh_null),

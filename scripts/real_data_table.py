@@ -1,8 +1,10 @@
 """Fit every real recording in ../shared/data/external and write docs/real_data.md.
 
-Usage: ``python scripts/real_data_table.py [--out docs/real_data.md] [--json FILE]``.
-The data are read in place (never copied into the repository); see the external README
-for their sources and terms.
+Usage: ``python scripts/real_data_table.py [--out docs/real_data.md] [--json FILE]
+[--from-json FILE] [--external DIR]``.  The data are read in place (never copied into the
+repository; ``--external`` points at them from a worktree); see the external README for
+their sources and terms.  Beside each fit the direct, model-free estimate
+(:func:`gaitfit.direct.direct_indices`) is computed on the same frames the fit kept.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import csv
 import itertools
 import json
 import math
+import re
 import time
 import warnings
 from pathlib import Path
@@ -20,7 +23,18 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 EXTERNAL = REPO / ".." / "shared" / "data" / "external"
-CMU = ("cmu-mocap/02_01.c3d", "cmu-mocap/35_01.amc", "cmu-mocap/131_01.bvh")
+CMU = tuple(
+    f"cmu-mocap/{n}"
+    for n in (
+        "02_01.c3d",
+        "35_01.amc",
+        "07_01.bvh",
+        "08_02.bvh",
+        "16_58.bvh",
+        "39_10.bvh",
+        "131_01.bvh",
+    )
+)
 KINECT_SEX = {
     "002": "M",
     "006": "M",
@@ -42,16 +56,29 @@ SEX_INDICES = (
 )
 
 
+def fitted_frames(res: dict, n: int) -> tuple[int, int]:
+    """The frames ``[start, stop)`` the fit kept (its "fitted frames A-B of N" warning,
+    inclusive), or all ``n``."""
+    for w in res.get("warnings", []):
+        m = re.search(r"fitted frames (\d+)-(\d+) of (\d+)", w)
+        if m:
+            return int(m.group(1)), int(m.group(2)) + 1
+    return 0, n
+
+
 def analyse(rel: str, *, trim: str | None = None) -> dict:
     """Result JSON of one external file (optionally with 10 % of its frames cut), plus
-    ``wall_s`` and ``file`` (frames, fps, units of the whole recording)."""
+    ``wall_s``, ``file`` (frames, fps, units of the whole recording) and ``direct`` (the
+    model-free estimate on the frames the fit kept, or ``{"error": ...}``)."""
     import jax
 
     jax.config.update("jax_enable_x64", True)
     from gaitfit.app.analyze import analyze_trajectory, load_input
 
     path = EXTERNAL / rel
-    traj = load_input(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        traj = load_input(path)
     info = {"frames": traj.n_frames, "fps": float(traj.fps), "units": traj.units}
     n = traj.n_frames
     if trim == "first":
@@ -64,7 +91,31 @@ def analyse(rel: str, *, trim: str | None = None) -> dict:
         res = analyze_trajectory(traj, input_name=rel)
     res["wall_s"] = time.perf_counter() - t0
     res["file"] = info
+    add_direct(res, traj)
     return res
+
+
+def add_direct(res: dict, traj) -> None:
+    """``res["direct"]``: the model-free estimate on the frames the fit kept (the fit's
+    period where the direct estimate's own period finder fails; ``{"error"}`` if both
+    fail)."""
+    from gaitfit.direct import direct_indices
+    from gaitfit.errors import GaitfitError
+
+    a, b = fitted_frames(res, traj.n_frames)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            res["direct"] = direct_indices(traj.slice(a, b))
+        except GaitfitError as e:
+            T = res["period_s"]["value"]
+            try:
+                res["direct"] = direct_indices(traj.slice(a, b), period_s=T)
+                res["direct"]["warnings"].insert(0, f"period from the fit ({e})")
+                res["direct"]["period_from_fit"] = True
+            except GaitfitError as e2:
+                res["direct"] = {"error": str(e2)}
+    res["direct"]["frame_range"] = [a, b]
 
 
 def value(res: dict, path) -> float | None:
@@ -219,7 +270,7 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
 
 {cmu_text}
 
-- **Yaw**: on both natural CMU walks the fitted hips yaw more than the shoulders (02_01:
+- **Yaw**: on the first two natural CMU walks the fitted hips yaw more than the shoulders (02_01:
   hip ≈ 5.5° vs shoulder ≈ 1.3°, the same ordering as the README's marker measurement of
   ±7.9° vs ±2.5°; 35_01: 5.3° vs 3.9°).  The torsion ratio is 0.74 ± 0.24 on 35_01 and
   withheld on 02_01 (its point value, about 0.24, has a stderr of 0.18).  Neither is near
@@ -227,7 +278,7 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
   so this says nothing about the thesis's sex split, only that real walkers' torsion
   ratios sit below 1, against the thesis's synthetic male walker.
 - **Shoulders vs hips in size**: the CMU walkers' shoulder/hip ratio is 1.85-2.03 (Cm
-  0.65-0.67).  The "hips" here are hip *joint centres* (Harrington regression from the
+  0.65-0.67).  The "hips" here are hip *joint centres* (Bell, Pedersen & Brand 1990 regression from the
   pelvis markers for the C3D, skeleton joints for the AMC), which are much narrower
   than the pelvis surface, so this is not Cutting's shoulder-vs-hip width and should not
   be read against his Cm values.
@@ -285,7 +336,7 @@ limbs are inferred and whose left/right labels swap at times, not of the model a
 SOURCES = """## Data sources and terms
 
 - **CMU Graphics Lab Motion Capture Database** (02_01.c3d, 35.asf/35_01.amc,
-  131_01.bvh): "The data used in this project was obtained from mocap.cs.cmu.edu. The
+  07_01.bvh, 08_02.bvh, 16_58.bvh, 39_10.bvh, 131_01.bvh): "The data used in this project was obtained from mocap.cs.cmu.edu. The
   database was created with funding from NSF EIA-0196217."  Free for research and in
   products; not to be resold.  CMU does not label subjects' sex.  131_01 is a stylised
   "start walk stop" (Michael Jackson styled motions), not natural gait.
@@ -308,13 +359,148 @@ def _cmu_text(results: dict) -> str:
     return "\n".join(lines)
 
 
+NATURAL = tuple(r for r in CMU if "131_01" not in r)  # 131_01 is a stylised walk
+
+
+def _dget(res: dict, path) -> dict | None:
+    d = res.get("direct", {})
+    if "error" in d:
+        return None
+    for k in path:
+        d = d[k]
+    return d
+
+
+def _pair(res: dict, path, d=2) -> str:
+    e = res
+    for k in path:
+        e = e[k]
+    return f"{_fmt(e, d)} | {_fmt(_dget(res, path), d)}"
+
+
+def _direct_table(results: dict) -> list[str]:
+    cols = (
+        ("period (s)", ("period_s",), 3),
+        ("shoulder yaw (°)", ("shoulder_rotation_deg", "y"), 1),
+        ("hip yaw (°)", ("hip_rotation_deg", "y"), 1),
+        ("torsion ratio", ("torsion_ratio",), 2),
+        ("Cm", ("cm",), 3),
+        ("shoulder roll (°)", ("shoulder_rotation_deg", "x"), 1),
+        ("hip roll (°)", ("hip_rotation_deg", "x"), 1),
+        ("shoulder pitch (°)", ("shoulder_rotation_deg", "z"), 1),
+    )
+    head = "| file | frames |" + "".join(f" {c} fit | direct |" for c, _, _ in cols)
+    head += " yaw phase S−H (°) |"
+    lines = [head, "|" + "---|" * (3 + 2 * len(cols))]
+    for rel in FILES:
+        r = results[rel]
+        d = r.get("direct", {})
+        a, b = d.get("frame_range", [0, r["file"]["frames"]])
+        cells = [_pair(r, path, dd) for _, path, dd in cols]
+        ph = _dget(r, ("yaw_phase_deg",))
+        ph = "–" if ph is None or ph["value"] is None else f"{ph['value']:.0f}"
+        if "error" in d:
+            ph = f"direct: {d['error']}"
+        if d.get("period_from_fit"):
+            cells[0] = cells[0].rsplit(" | ", 1)[0] + " | (fit's)"
+        lines.append(f"| {Path(rel).name} | {a}-{b - 1} | " + " | ".join(cells) + f" | {ph} |")
+    return lines
+
+
+def _direct_text(results: dict) -> str:
+    nat = {Path(r).name: results[r] for r in NATURAL}
+    tr = {k: _dget(v, ("torsion_ratio",)) for k, v in nat.items()}
+    vals = {k: e["value"] for k, e in tr.items() if e and e["value"] is not None}
+    sy = {k: _dget(v, ("shoulder_rotation_deg", "y"))["value"] for k, v in nat.items()}
+    hy = {k: _dget(v, ("hip_rotation_deg", "y"))["value"] for k, v in nat.items()}
+    tot = [sy[k] + hy[k] for k in nat]
+    below = sorted(k for k, v in vals.items() if v < 1)
+    inside = [k for k, v in vals.items() if 0.25 <= v <= 4.0]
+    fit_tr = {k: v["torsion_ratio"]["value"] for k, v in nat.items()}
+    fit_vals = [v for v in fit_tr.values() if v is not None]
+    ph = [_dget(v, ("yaw_phase_deg",))["value"] for v in nat.values()]
+    kin = {
+        Path(r).name[:9]: _dget(results[r], ("shoulder_rotation_deg", "y"))
+        for r in KINECT
+        if _dget(results[r], ("shoulder_rotation_deg", "y")) is not None
+    }
+    kin = {k: e for k, e in kin.items() if e["value"] is not None}
+    n_roll = sum(
+        (_dget(v, (part, "x"))["value"] or 0) > (v[part]["x"]["value"] or 0)
+        for v in nat.values()
+        for part in ("shoulder_rotation_deg", "hip_rotation_deg")
+    )
+    zmax = max(abs(e["value"]) / e["stderr"] for e in kin.values() if e["stderr"])
+    lines = [
+        f"- **Direct torsion ratios of the {len(nat)} natural CMU walks**: "
+        + ", ".join(f"{k} {_fmt(tr[k])}" for k in nat if tr[k] and tr[k]["value"] is not None)
+        + f"; median {np.median(list(vals.values())):.2f}, range "
+        f"{min(vals.values()):.2f}-{max(vals.values()):.2f}; {len(below)} of {len(vals)} "
+        "below 1 (the hips yawing more than the shoulders).  The fit's torsion ratios of "
+        f"the same walks: median {np.median(fit_vals):.2f}, range {min(fit_vals):.2f}-"
+        f"{max(fit_vals):.2f} ({len(fit_vals)} resolved).",
+        f"- Shoulder yaw {min(sy.values()):.1f}-{max(sy.values()):.1f}°, hip yaw "
+        f"{min(hy.values()):.1f}-{max(hy.values()):.1f}° (first-harmonic amplitudes about "
+        "the local heading), together "
+        f"{min(tot):.1f}-{max(tot):.1f}°.  The thesis's patterns share 8.13° between the "
+        "two, 6.5 : 1.6 for its male walker (ratio 4) and 1.6 : 6.5 for its female one "
+        f"(0.25).  {len(inside)} of the {len(vals)} real ratios lie between those two "
+        f"patterns ({', '.join(k for k in vals if k not in inside) or 'none'} below "
+        "the female one); none is near the male 4:1.  CMU does not label sex, so nothing "
+        "here speaks to the thesis's sex split: it says that these real walkers' torsion "
+        "ratios sit around or below 1.",
+        "- The shoulders counter-rotate the pelvis: the shoulder yaw's phase minus the "
+        f"hip yaw's is {', '.join(f'{abs(p):.0f}' for p in ph)}° (180 = exact "
+        "anti-phase, which the thesis's model assumes).",
+        f"- Rolls: the direct roll exceeds the fit's on {n_roll} of {2 * len(nat)} "
+        "shoulder and hip rolls of these walks.  The fit's roll is the component at the "
+        "model's phase only (a sine locked to the gait cycle); the pelvis obliquity of "
+        "02_01 and 35_01 runs about 45° out of that phase (below), and the direct "
+        "amplitude counts all of it.",
+        "- The bootstrap stderrs rest on only 2-3 whole cycles per CMU trial (the "
+        "recordings are 2.5-3.3 cycles long), so they are rough: a bootstrap over two or "
+        "three blocks is itself uncertain (on 8-cycle synthetic walkers with noise the "
+        "truth lies within one stderr 62-64 % and within two 88-96 % of the time, "
+        "tests/indices/test_direct.py).",
+        "- The direct shoulder pitch is a magnitude (twice the twice-per-cycle harmonic of "
+        "the torso line's sagittal tilt, over Cm), the fit's a signed amplitude.",
+        "- **Kinect**: the direct estimate, like the fit, withholds every hip-based index "
+        "(hip points 0.2-0.3 torso lengths apart that jitter: not joint centres).  Its "
+        "shoulder yaws ("
+        + ", ".join(f"{k[6:]} {_fmt(e, 1)}°" for k, e in kin.items())
+        + f"): none is more than {zmax:.1f} stderrs from zero, unresolved as in the fit.",
+    ]
+    return "\n".join(lines)
+
+
+DIRECT_INTRO = """## Direct, model-free estimate beside the fit
+
+`gaitfit.direct.direct_indices` reads the indices straight off the joints (DESIGN.md's
+definitions, no walker model): the first-harmonic amplitude, at the gait frequency, of the
+shoulder and hip lines' angles about the local heading (the derivative of a smooth fit to
+the pelvis path), a cycle bootstrap for the stderr, Cm from the joint-centre widths.  It
+runs on the frames the fit kept (column "frames").  On thesis-model walkers it gives back
+the walker's own yaws and rolls within 0.1° (tests/indices/test_direct.py).  Each pair of
+columns is fit | direct; the last column is the phase of the shoulder yaw minus the hip
+yaw (180 = the shoulders counter-rotate the pelvis).  The direct hip pitch is not
+measured (the hips' constant tilt cannot be told apart from the trunk's lean without the
+model).
+"""
+
+
 def render(results: dict) -> str:
     """docs/real_data.md from the results of every file."""
     parts = [
         INTRO,
         "## Results per trial\n",
         "\n".join(_table(results)),
-        "\nWarnings per trial:\n",
+        "",
+        DIRECT_INTRO,
+        "\n".join(_direct_table(results)),
+        "",
+        "What real torsion ratios look like:\n",
+        _direct_text(results),
+        "\nWarnings per trial (fit):\n",
         "\n".join(_warnings(results)),
         "",
         LITERATURE.format(cmu_text=_cmu_text(results)),
@@ -329,10 +515,25 @@ def main(argv=None) -> None:
     ap.add_argument("--out", default=str(REPO / "docs" / "real_data.md"))
     ap.add_argument("--json", default=None, help="also write the result JSON here")
     ap.add_argument("--from-json", default=None, help="render saved results (no fitting)")
+    ap.add_argument("--external", default=None, help="the external data directory")
+    ap.add_argument(
+        "--redo-direct", action="store_true", help="with --from-json: recompute `direct`"
+    )
     a = ap.parse_args(argv)
+    if a.external:
+        global EXTERNAL
+        EXTERNAL = Path(a.external)
     results = {}
     if a.from_json:
         results = json.loads(Path(a.from_json).read_text())
+    if a.redo_direct:
+        from gaitfit.app.analyze import load_input
+
+        for rel in FILES:
+            if rel in results:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    add_direct(results[rel], load_input(EXTERNAL / rel))
     for rel in FILES:
         if rel not in results:
             results[rel] = analyse(rel)
