@@ -354,12 +354,16 @@ def _estimates(ser, times, period_s, trend_deg, widths, w):
     est = {}
     for part in ("shoulder", "hip"):
         a = ser[part]
-        for ax, col in (("x", 0), ("y", 1)):
-            est[f"{part}_{ax}"] = harmonic_amplitude(
-                times, a[:, col], period_s, trend_deg=trend_deg, weights=w
-            )["amp1"]
-        ph = harmonic_amplitude(times, a[:, 1], period_s, trend_deg=trend_deg, weights=w)
-        est[f"{part}_phase"] = ph["phase1"]
+        est[f"{part}_x"] = harmonic_amplitude(
+            times, a[:, 0], period_s, trend_deg=trend_deg, weights=w
+        )["amp1"]
+        yaw = harmonic_amplitude(times, a[:, 1], period_s, trend_deg=trend_deg, weights=w)
+        est[f"{part}_y"] = yaw["amp1"]
+        est[f"{part}_phase"] = yaw["phase1"]
+    d = math.degrees(est["shoulder_phase"] - est["hip_phase"])
+    est["yaw_phase"] = (d + 180.0) % 360.0 - 180.0  # (-180, 180]
+    if est["yaw_phase"] == -180.0:
+        est["yaw_phase"] = 180.0
     s, h = widths
     ok_s, ok_h = np.isfinite(s) & (w > 0), np.isfinite(h) & (w > 0)
     sw = np.average(s[ok_s], weights=w[ok_s]) if ok_s.any() else np.nan
@@ -444,8 +448,9 @@ def direct_indices(
     for k in est:
         vals = np.array([b[k] for b in boots], float)
         vals = vals[np.isfinite(vals)]
-        if k.endswith("_phase"):
-            vals = np.angle(np.exp(1j * (vals - est[k])))  # spread about the estimate
+        if k.endswith("_phase"):  # spread about the estimate, wrapped
+            turn = 360.0 if k == "yaw_phase" else 2 * np.pi
+            vals = (vals - est[k] + turn / 2) % turn - turn / 2
         se[k] = (
             float(np.std(vals, ddof=1) * math.sqrt(nb / (nb - 1)))
             if vals.size >= max(10, n_boot // 4)
@@ -464,11 +469,6 @@ def direct_indices(
     def ent(key, null=False):
         return _entry(None if null else est[key], se.get(key))
 
-    phase = None
-    if not (hip_null or sh_null):
-        d = math.degrees(est["shoulder_phase"] - est["hip_phase"])
-        phase = (d + 180.0) % 360.0 - 180.0
-        phase = 180.0 if phase == -180.0 else phase
     try:
         with np.errstate(all="ignore"):
             ct = cutting_torsion_index(p, up=ser["up"])
@@ -491,7 +491,7 @@ def direct_indices(
             "y": ent("hip_y", hip_null),
             "z": _entry(None),
         },
-        "yaw_phase_deg": _entry(phase, None),
+        "yaw_phase_deg": ent("yaw_phase", hip_null or sh_null),
         "frames": int(p.shape[0]),
         "cycles": n_cycles,
         "units": traj.units,
