@@ -15,7 +15,8 @@ Marker sets (C3D, TRC):
   centres the set has no markers for are *virtual* (one :class:`GaitfitWarning` names
   them): hips by :func:`hip_joint_centres` from the ASIS and the sacrum, knees and
   ankles as the midpoint of lateral/medial markers or, with only segment clusters, the
-  functional joint centre of :func:`functional_joint_centre`.
+  functional joint centre of :func:`functional_joint_centre`, or else a single lateral
+  marker (:data:`OPENSIM_LATERAL`).
 - A user mapping (dict, or a JSON file; the command line's ``--map FILE.json``): see
   :func:`load_mapping`.  Joints it leaves out are missing (NaN).
 
@@ -46,6 +47,7 @@ __all__ = [
     "CMU_MARKERS",
     "KINECT_NAMES",
     "MAPPING_HELP",
+    "OPENSIM_LATERAL",
     "OPENSIM_MARKERS",
     "OPENSIM_PELVIS",
     "OPENSIM_SEGMENTS",
@@ -106,6 +108,15 @@ OPENSIM_MARKERS: dict[str, tuple[tuple[str, ...], ...]] = {
 #: OpenSim pelvis markers: (left ASIS, right ASIS, sacrum); the sacrum stands for the
 #: midpoint of the two PSIS in :func:`hip_joint_centres`.
 OPENSIM_PELVIS: tuple[str, str, str] = ("L.ASIS", "R.ASIS", "V.Sacral")
+#: Single lateral markers used as knee / ankle when neither a lateral/medial pair nor the
+#: segment clusters are there (as the CMU set's LKNE/RKNE, LANK/RANK are used): the joint
+#: is then the skin marker itself, about half a joint width (4-5 cm) lateral of the
+#: joint centre; the warning names it.
+OPENSIM_LATERAL: dict[str, tuple[str, ...]] = {
+    f"{s}_{j}": (f"{S}.{J}.Lat", f"{S}.{J}")
+    for s, S in (("r", "R"), ("l", "L"))
+    for j, J in (("knee", "Knee"), ("ankle", "Ankle"))
+}
 #: OpenSim segment marker clusters (rigid, >= 3 markers each) for virtual knee and ankle
 #: centres: knee between thigh and shank, ankle between shank and foot.
 OPENSIM_SEGMENTS: dict[str, tuple[str, ...]] = {
@@ -522,6 +533,16 @@ def _opensim(labels, data, out) -> tuple[dict, list[str]]:
                 f"{name} (functional joint centre, SCoRE, of the {S}.{prox} and {S}.{dist} "
                 f"marker clusters; rms {rms:.3g})"
             )
+        for joint in ("knee", "ankle"):  # last resort: one lateral marker, as CMU's RKNE
+            name = f"{side}_{joint}"
+            for m in OPENSIM_LATERAL[name]:
+                i = look.find(m) if name not in used else None
+                if i is not None:
+                    put(name, data[:, i], (labels[i],))
+                    notes.append(
+                        f"{name} (the lateral marker {labels[i]} itself, about half a joint "
+                        "width lateral of the centre)"
+                    )
     return used, notes
 
 

@@ -273,3 +273,25 @@ def test_bell_regression_inverse_and_functional_centre():
 
 def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def test_knee_ankle_from_marker_pairs_or_one_lateral_marker(opensim_trial):
+    """Without clusters: ankles from lateral/medial pairs (their midpoint, exact), knees
+    from one lateral marker each (the marker itself; the warning says so)."""
+    P, tr, markers, _ = opensim_trial
+    p = np.asarray(tr.positions)
+    keep = {k: v for k, v in markers.items() if not any(c in k for c in ("Thigh", "Shank"))}
+    lat = np.array([0.0, 0.0, 45.0])
+    for S, s, sign in (("R", "r", 1.0), ("L", "l", -1.0)):
+        keep[f"{S}.Knee.Lat"] = p[:, JOINT_INDEX[f"{s}_knee"]] + sign * lat
+        keep[f"{S}.Ankle.Lat"] = p[:, JOINT_INDEX[f"{s}_ankle"]] + sign * lat
+        keep[f"{S}.Ankle.Med"] = p[:, JOINT_INDEX[f"{s}_ankle"]] - sign * lat
+    names = list(keep)
+    with pytest.warns(GaitfitWarning, match="r_knee \\(the lateral marker R.Knee.Lat"):
+        pos, used, how = map_markers(names, np.stack([keep[n] for n in names], 1))
+    assert how == "opensim" and used["r_ankle"] == ("R.Ankle.Lat", "R.Ankle.Med")
+    for s in "rl":
+        a = JOINT_INDEX[f"{s}_ankle"]
+        k = JOINT_INDEX[f"{s}_knee"]
+        assert np.max(np.abs(pos[:, a] - p[:, a])) < 1e-9
+        assert np.allclose(np.linalg.norm(pos[:, k] - p[:, k], axis=-1), 45.0)
