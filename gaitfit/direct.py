@@ -45,8 +45,10 @@ Standard errors: a block bootstrap resampling whole gait cycles (with replacemen
 resample is the same regressions weighted by how often each cycle was drawn; a last
 partial cycle belongs to the cycle before), the bootstrap SD times ``sqrt(n / (n - 1))``
 for ``n`` cycles.  Fewer than two cycles: no stderr; fewer than four: a warning that the
-stderrs are rough (a bootstrap over 2-3 blocks is itself very uncertain).  The heading and the period are held fixed (the period's stderr is null when it
-was estimated: the autocorrelation estimate has none).
+stderrs are rough (a bootstrap over 2-3 blocks is itself very uncertain).  The heading
+is held fixed.  An estimated period's stderr comes from the same resamples (each one's
+minimum of the :func:`refine_period` cost, by a parabola about the estimate); a given
+period has none.
 """
 
 from __future__ import annotations
@@ -201,6 +203,7 @@ def direct_series(data, *, times=None, period_s: float | None = None, up=None) -
 
     Returns ``{"shoulder": (frames, 3), "hip": (frames, 3)`` (roll x, yaw y, pitch z;
     hip pitch NaN), ``"torso_tilt"``: (frames,) the torso line's sagittal tilt,
+    ``"ankle_separation"``: (frames,) right minus left ankle along the heading,
     ``"heading"``, ``"up"``, ``"period_s"``, ``"times"``, ``"warnings"``}.
     """
     if isinstance(data, Trajectory):
@@ -226,6 +229,7 @@ def direct_series(data, *, times=None, period_s: float | None = None, up=None) -
     f, msg = local_heading(p, times, float(period_s), u)
     r = np.cross(f, u)
     out = {"warnings": [msg] if msg else []}
+    out["ankle_separation"] = np.sum((p[:, _RA] - p[:, _LA]) * f, -1)
     for part, (a, b) in (("shoulder", (_RS, _LS)), ("hip", (_RH, _LH))):
         v = p[:, a] - p[:, b]
         n = np.linalg.norm(v, axis=-1)
@@ -243,6 +247,32 @@ def direct_series(data, *, times=None, period_s: float | None = None, up=None) -
     return out
 
 
+def _period_cost(t, y, T, w, n_harm=4):
+    """Weighted residual sum of squares of a cubic trend + ``n_harm`` harmonics of 1/T."""
+    V, _ = _legendre(t, t.min(), t.max(), 3)
+    A = np.concatenate([V, _harmonics(t, 2 * np.pi / T, range(1, n_harm + 1))], -1)
+    sw = np.sqrt(w)
+    coef, *_ = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)
+    return float(np.sum(w * (A @ coef - y) ** 2))
+
+
+def _period_step(t, y, T, w, rel=0.004):
+    """The minimum of the weighted period cost near ``T``, by one parabola through
+    ``T (1 - rel), T, T (1 + rel)`` (a bootstrap resample's period); NaN when the
+    parabola opens downwards or the step leaves ``T (1 +/- 5 rel)``."""
+    ok = np.isfinite(y) & (w > 0)
+    t, y, w = t[ok], y[ok], w[ok]
+    if t.size < 20:
+        return float("nan")
+    h = rel * T
+    cm, c0, cp = (_period_cost(t, y, T + k * h, w) for k in (-1, 0, 1))
+    den = cm - 2 * c0 + cp
+    if not den > 0:
+        return float("nan")
+    step = 0.5 * h * (cm - cp) / den
+    return float(T + step) if abs(step) <= 5 * h else float("nan")
+
+
 def refine_period(times, signal, period_s: float, *, n_harm: int = 4) -> float:
     """Refine a gait period (s) by least squares: the period in ``period_s x [0.9, 1.1]``
     that minimises the residual of a cubic trend plus ``n_harm`` harmonics fitted to the
@@ -255,12 +285,10 @@ def refine_period(times, signal, period_s: float, *, n_harm: int = 4) -> float:
     if ok.sum() < 4 + 2 * n_harm + 8:
         return float(period_s)
     t, y = t[ok], y[ok]
-    V, _ = _legendre(t, t.min(), t.max(), 3)
+    w = np.ones_like(t)
 
     def cost(T):
-        A = np.concatenate([V, _harmonics(t, 2 * np.pi / T, range(1, n_harm + 1))], -1)
-        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-        return float(np.sum((A @ coef - y) ** 2))
+        return _period_cost(t, y, T, w, n_harm)
 
     g = (math.sqrt(5) - 1) / 2
     a, b = 0.9 * period_s, 1.1 * period_s
@@ -441,12 +469,17 @@ def direct_indices(
             counts = np.bincount(rng.integers(0, nb, nb), minlength=nb).astype(float)
             w = counts[blocks]
             try:
-                boots.append(_estimates(ser, times, T, trend_deg, widths, w))
+                b = _estimates(ser, times, T, trend_deg, widths, w)
             except GaitfitError:
                 continue  # too few frames in this resample
+            if not given:
+                b["period"] = _period_step(times, ser["ankle_separation"], T, w)
+            boots.append(b)
+    if not given:
+        est["period"] = T
     se = {}
     for k in est:
-        vals = np.array([b[k] for b in boots], float)
+        vals = np.array([b.get(k, np.nan) for b in boots], float)
         vals = vals[np.isfinite(vals)]
         if k.endswith("_phase"):  # spread about the estimate, wrapped
             turn = 360.0 if k == "yaw_phase" else 2 * np.pi
@@ -479,7 +512,7 @@ def direct_indices(
         "cm": ent("cm", hip_null or sh_null),
         "torsion_ratio": ent("torsion", hip_null or sh_null),
         "shoulder_hip_ratio": ent("shr", hip_null or sh_null),
-        "period_s": _entry(T, None),
+        "period_s": _entry(T, None if given else se.get("period")),
         "cutting_torsion_deg": _entry(ct, None),
         "shoulder_rotation_deg": {
             "x": ent("shoulder_x", sh_null),
