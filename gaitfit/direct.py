@@ -486,7 +486,7 @@ def direct_indices(
             vals = (vals - est[k] + turn / 2) % turn - turn / 2
         se[k] = (
             float(np.std(vals, ddof=1) * math.sqrt(nb / (nb - 1)))
-            if vals.size >= max(10, n_boot // 4)
+            if vals.size >= max(10, 0.8 * len(boots))  # most resamples gave a value
             else None
         )
     if nb < 2:
