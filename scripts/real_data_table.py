@@ -461,7 +461,9 @@ def _direct_text(results: dict) -> str:
         "recordings are 2.5-3.3 cycles long), so they are rough: a bootstrap over two or "
         "three blocks is itself uncertain (on 8-cycle synthetic walkers with noise the "
         "truth lies within one stderr 62-64 % and within two 88-96 % of the time, "
-        "tests/indices/test_direct.py).",
+        "tests/indices/test_direct.py).  The direct period gets a stderr only where at "
+        "least 80 % of the resamples can place it; a resample of one repeated cycle "
+        "cannot, so the 2-cycle trials have none.",
         "- The direct shoulder pitch is a magnitude (twice the twice-per-cycle harmonic of "
         "the torso line's sagittal tilt, over Cm), the fit's a signed amplitude.",
         "- **Kinect**: the direct estimate, like the fit, withholds every hip-based index "
