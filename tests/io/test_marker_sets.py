@@ -295,3 +295,17 @@ def test_knee_ankle_from_marker_pairs_or_one_lateral_marker(opensim_trial):
         k = JOINT_INDEX[f"{s}_knee"]
         assert np.max(np.abs(pos[:, a] - p[:, a])) < 1e-9
         assert np.allclose(np.linalg.norm(pos[:, k] - p[:, k], axis=-1), 45.0)
+
+
+def test_trc_rows_beyond_numframes_are_ignored_with_one_warning(opensim_trial, tmp_path):
+    P, tr, markers, path = opensim_trial
+    lines = _lines(path)
+    vals = lines[2].split("\t")
+    n = int(vals[2])
+    vals[2] = str(n - 5)  # NumFrames
+    lines[2] = "\t".join(vals)
+    p = tmp_path / "fewer_declared.trc"
+    p.write_text("\n".join(lines), encoding="utf-8")
+    with pytest.warns(GaitfitWarning, match="5 data rows and 2 filler rows of tabs after"):
+        got = read_trajectory(p)
+    assert got.n_frames == n - 5
