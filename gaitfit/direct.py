@@ -503,7 +503,8 @@ def direct_indices(
         return _entry(None if null else est[key], se.get(key))
 
     try:
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # joints never seen
             ct = cutting_torsion_index(p, up=ser["up"])
     except (GaitfitError, IndexError, ValueError):
         ct = None

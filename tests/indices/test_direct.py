@@ -99,6 +99,20 @@ def test_turned_tilted_z_up_and_turning_walker():
     assert 40.0 > 10 * float(np.asarray(P.hip_rotation_deg)[1])
 
 
+def test_treadmill_walker_gets_a_constant_heading():
+    """A walker who does not travel (forward progress removed) gets the constant heading
+    perpendicular to the mean shoulder and hip lines, with a warning; still within 0.1
+    deg."""
+    P, tr = _walker("0.98-0.25")
+    p = np.asarray(tr.positions).copy()
+    t = np.asarray(tr.times)
+    hip_x = 0.5 * (p[:, 7, 0] + p[:, 8, 0])
+    p[..., 0] -= np.polyval(np.polyfit(t, hip_x, 1), t)[:, None]
+    d = direct_indices(_lab(tr.with_positions(p), _rot(2, 20.0) @ Y_TO_Z_UP), n_boot=0)
+    assert any("treadmill" in w for w in d["warnings"])
+    _check_exact(d, P)
+
+
 def test_bootstrap_stderr_covers_the_truth():
     """50 noisy walkers (8 cycles, 4 mm noise on every joint): the truth lies within one
     bootstrap stderr about 68 % of the time and within two about 95 %."""
@@ -165,6 +179,11 @@ def test_kinect_hips_withheld_and_2d_rejected():
     assert d["cm"]["value"] is None
     assert abs(d["shoulder_rotation_deg"]["y"]["value"] - 6.504) < 0.3
     assert any("not hip joint centres" in w for w in d["warnings"])
+    nohip = np.asarray(tr.positions).copy()
+    nohip[:, 7:9] = np.nan  # hips never seen
+    d = direct_indices(tr.with_positions(nohip), n_boot=20)
+    assert d["hip_rotation_deg"]["x"]["value"] is None and d["cm"]["value"] is None
+    assert abs(d["shoulder_rotation_deg"]["y"]["value"] - 6.504) < 0.1
     flat = Trajectory.from_array(np.asarray(tr.positions)[..., :2], fps=60.0)
     with pytest.raises(GaitfitError, match="3D"):
         direct_indices(flat)
