@@ -201,7 +201,7 @@ def _table(results: dict) -> list[str]:
 def _warnings(results: dict) -> list[str]:
     lines = []
     for rel in FILES:
-        lines.append(f"- **{Path(rel).name}**:")
+        lines.append(f"- **{Path(rel).name}**:" + ("" if results[rel]["warnings"] else " none"))
         for w in results[rel]["warnings"]:
             lines.append(f"  - {w}")
     return lines
