@@ -158,3 +158,59 @@ def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s
     den = y0 - 2 * y1 + y2
     off = 0.5 * (y0 - y2) / den if den != 0 else 0.0
     return float((lo + i + off) / fps)
+
+
+# --- added by video ---
+def side_basis(data) -> np.ndarray:
+    """``(3, 2)`` matrix whose columns are the forward and up unit vectors of 3D data
+    (any units, any orientation), so that ``positions @ side_basis(p)`` is the view from
+    the walker's right (DESIGN.md azimuth 0: forward to the right, up up).
+
+    Up: :func:`body_axis` (mean ankles -> head) made orthogonal to the walking direction
+    (the mean hip velocity), snapped to a coordinate axis within 5 deg.  Forward: the hip
+    velocity; on a treadmill (travel under half the ankles' RMS separation), the main
+    horizontal direction of the ankles' swing, signed by the head's forward lean.
+    """
+    p = positions_array(data)
+    if p.shape[2] != 3:
+        raise GaitfitError(f"side_basis needs 3D positions, got {p.shape[2]}D")
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        pel = 0.5 * (p[:, _RH] + p[:, _LH])
+        if not np.any(np.isfinite(pel)):
+            pel = np.nanmean(p, axis=1)
+        v = np.nanmean(np.diff(pel, axis=0), axis=0)
+    d = body_axis(p)
+    if np.linalg.norm(d) == 0:
+        raise GaitfitError("cannot find the up direction from these joints; pass up=")
+    v = v if np.all(np.isfinite(v)) else np.zeros(3)
+    travel = np.linalg.norm(v) * max(p.shape[0] - 1, 1)
+    swing = p[:, _RA] - p[:, _LA]
+    swing = swing[np.all(np.isfinite(swing), axis=1)]
+    spread = float(np.sqrt(np.mean(np.sum(swing**2, 1)))) if swing.size else 0.0
+    walking = travel >= 0.5 * spread and travel > 0
+    up = d / np.linalg.norm(d)
+    if walking:
+        vh = v / np.linalg.norm(v)
+        up = up - (up @ vh) * vh
+        up /= np.linalg.norm(up)
+    k = int(np.argmax(np.abs(up)))
+    if abs(up[k]) > math.cos(math.radians(5.0)):
+        up = np.sign(up[k]) * np.eye(3)[k]
+    if walking:
+        v = v - (v @ up) * up
+    elif swing.shape[0] > 2:  # treadmill: forward = the ankles' swing axis
+        swing = swing - np.outer(swing @ up, up)
+        _, _, vt = np.linalg.svd(swing - swing.mean(0), full_matrices=False)
+        v = vt[0]
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            head_fwd = np.nanmean(p[:, _HEAD] - pel, axis=0)  # the head leans forward
+        if np.all(np.isfinite(head_fwd)) and v @ head_fwd < 0:
+            v = -v
+    if np.linalg.norm(v) < 1e-12:
+        v = np.eye(3)[(k + 1) % 3]
+    return np.stack([v / np.linalg.norm(v), up], axis=1)
+
+
+__all__ += ["side_basis"]

@@ -23,7 +23,7 @@ hip) come and go.  Combine with ``mask`` to hide them as Cutting did.
 
 from __future__ import annotations
 
-import contextlib
+import functools
 from collections.abc import Iterator
 from pathlib import Path
 from typing import NamedTuple
@@ -35,6 +35,8 @@ from ..core.trajectory import JOINT_INDEX, JOINTS, Trajectory
 from ..errors import GaitfitError
 from ..io.atomic import atomic_path
 from ..model.camera import Camera, depth, project
+from ..model.cutting import cutting_visibility
+from .frames import resolve_codec, write_video
 
 __all__ = [
     "MASK_PRESETS",
@@ -56,8 +58,6 @@ MASK_PRESETS: dict[str, tuple[str, ...]] = {
     "lower-body": ("r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle"),
     "upper-body": ("head", "r_shoulder", "l_shoulder", "r_elbow", "l_elbow", "r_wrist", "l_wrist"),
 }
-
-_CODECS = {".mp4": "mp4v", ".avi": "MJPG", ".mkv": "FFV1"}
 
 # Capsule body model for depth occlusion: (joint a, joint b, radius in torso units).  The
 # names "neck" and "pelvis" are the shoulder and hip midpoints.
@@ -102,23 +102,18 @@ class RenderTruth(NamedTuple):
 
 
 # --------------------------------------------------------------------------- phase
+@functools.cache
 def _ankle_lead() -> float:
     """Phase (cycles) of the fundamental of the ankle separation of the default walker."""
-    global _ANKLE_LEAD
-    if _ANKLE_LEAD is None:
-        import jax
+    import jax
 
-        from ..core.params import WalkerParams
-        from ..model.walker import positions_at_phase
+    from ..core.params import WalkerParams
+    from ..model.walker import positions_at_phase
 
-        phis = np.arange(360) / 360.0
-        pos = np.asarray(jax.vmap(lambda f: positions_at_phase(WalkerParams(), f))(phis))
-        d = pos[:, JOINT_INDEX["r_ankle"], 0] - pos[:, JOINT_INDEX["l_ankle"], 0]
-        _ANKLE_LEAD = float(np.angle(np.exp(-2j * np.pi * phis) @ d) / (2 * np.pi))
-    return _ANKLE_LEAD
-
-
-_ANKLE_LEAD: float | None = None
+    phis = np.arange(360) / 360.0
+    pos = np.asarray(jax.vmap(lambda f: positions_at_phase(WalkerParams(), f))(phis))
+    d = pos[:, JOINT_INDEX["r_ankle"], 0] - pos[:, JOINT_INDEX["l_ankle"], 0]
+    return float(np.angle(np.exp(-2j * np.pi * phis) @ d) / (2 * np.pi))
 
 
 def gait_phase(traj3d: Trajectory) -> np.ndarray:
@@ -154,25 +149,14 @@ def cutting_schedule(phase_deg) -> np.ndarray:
     ``i`` (degrees of the cycle, 0 = right foot forward) equal to ``phase * 360``.
     Head and the right shoulder, elbow, wrist, knee and ankle are always drawn.  The left
     shoulder and left hip, which Cutting never drew, are drawn always here, so that every
-    joint is present.  Uses ``gaitfit.cutting.cutting_visibility`` for the scheduled
-    joints when that module is available.
+    joint is present.  The scheduled joints are those of
+    :func:`gaitfit.model.cutting.cutting_visibility`.
     """
     i = np.mod(np.asarray(phase_deg, float), 360.0)
     vis = np.ones(i.shape + (13,), bool)
-    try:  # the shared port, if present
-        from ..model.cutting import cutting_visibility  # type: ignore[import-not-found]
-
-        ext = np.vectorize(lambda p: cutting_visibility(p), signature="()->(n)")(i)
-        for j in ("l_ankle", "l_knee", "r_hip", "l_wrist", "l_elbow"):
-            vis[..., JOINT_INDEX[j]] = np.asarray(ext, bool)[..., JOINT_INDEX[j]]
-        return vis
-    except ImportError:
-        pass
-    vis[..., JOINT_INDEX["l_ankle"]] = (i <= 110) | (i >= 130)
-    vis[..., JOINT_INDEX["l_knee"]] = ((i <= 67) | (i >= 113)) & ((i <= 247) | (i >= 293))
-    vis[..., JOINT_INDEX["r_hip"]] = ((i <= 48) | (i >= 95)) & ((i <= 265) | (i >= 312))
-    vis[..., JOINT_INDEX["l_wrist"]] = ((i <= 88) | (i >= 140)) & ((i <= 220) | (i >= 272))
-    vis[..., JOINT_INDEX["l_elbow"]] = ((i <= 30) | (i >= 155)) & ((i <= 215) | (i >= 330))
+    sched = cutting_visibility(i)
+    for j in ("l_ankle", "l_knee", "r_hip", "l_wrist", "l_elbow"):
+        vis[..., JOINT_INDEX[j]] = sched[..., JOINT_INDEX[j]]
     return vis
 
 
@@ -409,8 +393,6 @@ def render_video(
     defaults to the trajectory's.  ``truth_path`` (``.npz``): also save the truth there.
     Other keywords go to :func:`render_frames`.
     """
-    import cv2
-
     if out_path is None:
         raise GaitfitError("render_video needs an output path (--out VIDEO)")
     out_path = Path(out_path)
@@ -440,15 +422,7 @@ def render_video(
     fps = float(traj3d.fps if fps is None else fps)
     if not (np.isfinite(fps) and fps > 0):
         raise GaitfitError(f"fps must be a positive number, got {fps}")
-    sfx = out_path.suffix.lower()
-    if codec is None:
-        if sfx not in _CODECS:
-            raise GaitfitError(
-                f"unsupported video type {out_path.suffix!r}; use .mp4, .avi or .mkv"
-            )
-        codec = _CODECS[sfx]
-    if len(codec) != 4:
-        raise GaitfitError(f"codec must be a four-character code such as FFV1, got {codec!r}")
+    codec = resolve_codec(out_path, codec)
     truth = render_truth(
         traj3d,
         cam,
@@ -459,19 +433,7 @@ def render_video(
         },
     )
     frames = render_frames(traj3d, cam, truth=truth, **kwargs)
-    w, h = cam.image_size
-    with contextlib.ExitStack() as stack:
-        tmp = stack.enter_context(atomic_path(out_path))
-        writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*codec), fps, (w, h), False)
-        if not writer.isOpened():
-            raise GaitfitError(
-                f"OpenCV cannot write codec {codec!r} to {out_path.suffix}; use .mp4 or .avi"
-            )
-        try:
-            for fr in frames:
-                writer.write(fr)
-        finally:
-            writer.release()
+    write_video(out_path, frames, fps=fps, size=cam.image_size, codec=codec)
     if truth_path is not None:
         with atomic_path(truth_path, suffix=".npz") as tp:
             with open(tp, "wb") as fh:

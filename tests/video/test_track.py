@@ -226,21 +226,6 @@ def test_spurious_and_dropped_dots(az, seed):
     assert np.isnan(P[..., 0][hidden]).mean() > 0.95  # else another dot mislabelled
 
 
-def test_template_coefficients_match_model():
-    """The stored numpy template (no JAX at track time) is the model's default walker."""
-    from gaitfit.video.track import _TEMPLATE_COEF, _template3d, _template_from_model
-
-    stored = np.array(_TEMPLATE_COEF.split(), float).reshape(-1, 13, 3)
-    np.testing.assert_allclose(stored, _template_from_model(), atol=1e-6)
-    import jax
-
-    from gaitfit.model.walker import body_joints
-
-    phis = np.arange(0, 360, 7) / 360.0
-    ref = np.asarray(jax.vmap(lambda f: body_joints(WalkerParams(), f))(phis))
-    np.testing.assert_allclose(_template3d()[::7], ref, atol=1e-5)  # torso units
-
-
 def test_noisy_non_square_front_view():
     res, truth = _video(pattern("0.98-0.25"), 90, cycles=3, size=(560, 520), noise_sd=8.0)
     correct, within, swaps, _ = _score(res, truth)

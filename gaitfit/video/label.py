@@ -1,0 +1,410 @@
+"""Labelling: which tracklet is which joint.
+
+Image coordinates ``[x, y]`` (px, x right, y down).  A projected template of the
+thesis's walker (:mod:`gaitfit.video.template`, default Table 3 motion) is fitted over
+azimuth, gait phase (constant rhythm), scale and per-frame translation; each frame's
+dots are assigned to template joints, each tracklet takes the label most of its frames
+vote for, tracklets sharing a label never overlap in time (gap closing across
+occlusions); the left/right ambiguity of an orthographic view is resolved by occlusion
+(the side nearer the camera is hidden less often).  Tracklets without a clear label are
+left out (NaN), not guessed; stray detections are then labelled against a periodic model
+fitted to the labelled ones (:func:`label_detections`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..core.trajectory import JOINT_INDEX, JOINTS
+from ..errors import GaitfitError
+from .template import MIRROR, NPH, template2d, template3d
+
+__all__ = ["Labelling", "label", "label_tracks", "label_detections"]
+
+
+class Labelling(NamedTuple):
+    """Result of :func:`label`.
+
+    Attributes:
+        labels: ``{tracklet id: joint index}``.
+        confidence: ``(13,)`` in 0..1 per joint (share of its frames whose dot the
+            template fit also gave it, times the left/right confidence).
+        azimuth: fitted viewing azimuth (deg, [0, 360)).
+        f: gait frequency (cycles per frame).
+        model: ``(frames, 13, 2)`` fitted template of every frame (px).
+        phase: ``(frames,)`` smoothed gait phase (cycles).
+        scale: px per torso unit.
+    """
+
+    labels: dict
+    confidence: np.ndarray
+    azimuth: float
+    f: float
+    model: np.ndarray
+    phase: np.ndarray
+    scale: float
+
+
+def _masked_median(v, w):
+    """Median over axis -2 of ``v (..., n, 2)`` where ``w (..., n)``; 0 where none."""
+    vs = np.sort(np.where(w[..., None], v, np.nan), axis=-2)  # NaN sort last
+    k = w.sum(axis=-1)
+    lo = np.maximum((k - 1) // 2, 0)[..., None, None]
+    hi = np.maximum(k // 2, 0)[..., None, None]
+    lo = np.broadcast_to(lo, vs.shape[:-2] + (1, 2))
+    hi = np.broadcast_to(hi, vs.shape[:-2] + (1, 2))
+    med = 0.5 * (np.take_along_axis(vs, lo, -2) + np.take_along_axis(vs, hi, -2))[..., 0, :]
+    return np.where((k > 0)[..., None], med, 0.0)
+
+
+def _pad(dets, frames, keep=None):
+    """Detections of ``frames`` as a padded ``(F, n, 2)`` array and an ``(F, n)`` mask;
+    ``keep(t)``: optional per-frame boolean selection of the detections."""
+    sel = [dets[t] if keep is None else dets[t][keep(t)] for t in frames]
+    n = max((len(d) for d in sel), default=0)
+    D = np.zeros((len(sel), max(n, 1), 2))
+    M = np.zeros((len(sel), max(n, 1)), bool)
+    for i, d in enumerate(sel):
+        D[i, : len(d)] = d
+        M[i, : len(d)] = True
+    return D, M
+
+
+def _align(D, M, T, cap):
+    """Chamfer cost of detections against templates, batched over frames.
+
+    ``D (F, n, 2)`` detections with mask ``M (F, n)``; ``T (F or 1, P, 13, 2)`` templates;
+    all in torso units.  Each template is translated (median alignment, then three
+    robust refinements).  Returns cost ``(F, P)`` and translation ``(F, P, 2)``.
+    """
+    shift = _masked_median(D, M)[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
+    Dx, Dy = D[:, None, None, :, 0], D[:, None, None, :, 1]
+    inval = ~M[:, None, None, :]
+    cap2 = cap * cap
+    for it in range(4):
+        Tt = T + shift[..., None, :]
+        dx = Dx - Tt[..., :, None, 0]  # (F, P, 13, n)
+        dy = Dy - Tt[..., :, None, 1]
+        d2 = dx * dx + dy * dy
+        d2[np.broadcast_to(inval, d2.shape)] = np.inf
+        if it == 3:
+            break
+        nn = np.argmin(d2, axis=-2)[..., None, :]  # nearest joint per detection
+        res = np.stack(
+            [np.take_along_axis(dx, nn, -2)[..., 0, :], np.take_along_axis(dy, nn, -2)[..., 0, :]],
+            axis=-1,
+        )  # (F, P, n, 2)
+        w = np.take_along_axis(d2, nn, -2)[..., 0, :] < cap2
+        shift = shift + _masked_median(res, w)
+    d = np.sqrt(np.minimum(d2, cap2))
+    nv = np.maximum(M.sum(axis=1), 1)[:, None]
+    cost = (d.min(axis=-2) * M[:, None, :]).sum(axis=-1) / nv + d.min(axis=-1).mean(axis=-1)
+    return cost, shift
+
+
+def _chunks(n, size):
+    return [slice(i, min(i + size, n)) for i in range(0, n, size)]
+
+
+def _fit_view(D, M):
+    """Azimuth (deg) minimising the template cost on the sample frames ``D``, ``M``:
+    a 15-deg grid on every other frame and 24 phases, then 2.5-deg steps, 36 phases."""
+
+    def score(az_list, D, M, every):
+        out = []
+        for az in az_list:
+            c, _ = _align(D, M, template2d(az)[None, ::every], 0.3)
+            out.append(c.min(axis=1).sum())
+        return np.array(out)
+
+    coarse = np.arange(0.0, 360.0, 15.0)
+    best = coarse[np.argmin(score(coarse, D[::2], M[::2], 15))]
+    fine = best + np.arange(-10.0, 10.1, 2.5)
+    return float(fine[np.argmin(score(fine, D, M, 10))] % 360.0)
+
+
+def _fit_rhythm(D, M, tt, az):
+    """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
+    ``phi_t = phi0 + f t`` (cycles, f in cycles per frame)."""
+    T = template2d(az)[None, ::10]  # 36 phases
+    cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
+    c = np.concatenate(cs) if cs else np.zeros((0, 36))
+    k = np.argmin(c, axis=1)
+    ph = k / 36.0
+    wt = np.maximum(np.partition(c, 3, axis=1)[:, 3] - c[np.arange(len(c)), k], 1e-3)
+    tt = np.asarray(tt, float)
+    n_frames = tt.max() + 1
+    # doubled angle: robust to the left/right (half-cycle) ambiguity of a side view
+    periods = np.exp(np.linspace(np.log(8.0), np.log(max(16.0, 4.0 * n_frames)), 3000))
+    f = 1.0 / periods
+    zph = wt * np.exp(4j * np.pi * ph)
+    z = zph @ np.exp(-4j * np.pi * np.outer(tt, f))
+    fbest = f[np.argmax(np.abs(z))]
+    fine = fbest * (1 + np.linspace(-0.02, 0.02, 201))
+    z = zph @ np.exp(-4j * np.pi * np.outer(tt, fine))
+    kb = int(np.argmax(np.abs(z)))
+    fbest = fine[kb]
+    phi0 = np.angle(z[kb]) / (4 * np.pi)
+    # choose phi0 or phi0 + 1/2 by template cost
+    Tf = template2d(az)
+    sub = np.arange(0, len(tt), max(1, len(tt) // 40))
+    costs = []
+    for off in (0.0, 0.5):
+        kk = np.rint((phi0 + off + fbest * tt[sub]) % 1.0 * NPH).astype(int) % NPH
+        costs.append(_align(D[sub], M[sub], Tf[kk][:, None], 0.3)[0].sum())
+    phi0 = phi0 + (0.5 if costs[1] < costs[0] else 0.0)
+    return float(phi0), float(fbest)
+
+
+def label_tracks(dets, ids):
+    """Label tracklets as joints.  Returns ``(labels, confidence, azimuth, period)``.
+
+    ``dets``/``ids``: per-frame detections (px) and tracklet ids from :func:`gaitfit.video.link.link`;
+    ``labels`` maps tracklet id to joint index, ``confidence`` is ``(13,)`` in 0..1,
+    azimuth in degrees, period in frames (the frame rate plays no part).
+    """
+    lab = label(dets, ids)
+    return lab.labels, lab.confidence, lab.azimuth, 1.0 / lab.f
+
+
+def label(dets, ids) -> Labelling:
+    """View, rhythm and tracklet labels (:class:`Labelling`), with the per-frame template
+    model that :func:`label_detections` uses to label stray detections."""
+    n_frames = len(dets)
+    nid = int(max((i.max() for i in ids if len(i)), default=-1)) + 1
+    lengths = np.bincount(np.concatenate([i for i in ids] + [np.zeros(0, int)]), minlength=nid)
+    # scale: vertical extent of the figure vs the template's (head to lowest ankle)
+    step = max(1, n_frames // 400)
+    ext = []
+    for t in range(0, n_frames, step):
+        D = dets[t][lengths[ids[t]] >= 5]
+        if len(D) >= 5:
+            ext.append(np.ptp(D[:, 1]))
+    if not ext:
+        raise GaitfitError("no frame has 5 or more persistent dots; is this a point-light walker?")
+    t3 = template3d()
+    text = float(np.median(t3[:, 0, 1] - t3[:, [11, 12], 1].min(axis=1)))
+    scale = float(np.median(ext)) / text
+    # view: 24 frames spread over the video, persistent dots only
+    sample = np.unique(np.linspace(0, n_frames - 1, min(n_frames, 24)).astype(int))
+    D, M = _pad(dets, sample, lambda t: lengths[ids[t]] >= 5)
+    good = M.sum(axis=1) >= 4
+    if not good.any():
+        raise GaitfitError("too few frames with dots to find the gait; track a longer video")
+    az = _fit_view(D[good] / scale, M[good])
+    # rhythm: all frames of a short video, else 5 runs of 30 consecutive frames spread
+    # over it (dense runs: no aliasing in the period search)
+    if n_frames <= 150:
+        tt = np.arange(n_frames)
+    else:
+        starts = np.linspace(0, n_frames - 30, 5).astype(int)
+        tt = np.unique((starts[:, None] + np.arange(30)).ravel())
+    D, M = _pad(dets, tt, lambda t: lengths[ids[t]] >= 3)
+    good = M.sum(axis=1) >= 4
+    if good.sum() < 3:
+        raise GaitfitError("too few frames with dots to find the gait; track a longer video")
+    phi0, f = _fit_rhythm(D[good] / scale, M[good], tt[good], az)
+    votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f)
+    labels, conf = _assign(votes, lengths, ids, n_frames)
+    # left/right: the side nearer the camera is hidden less often
+    pres = np.zeros(13)
+    for k, j in labels.items():
+        pres[j] += lengths[k]
+    pairs_r = [JOINT_INDEX[j] for j in JOINTS if j.startswith("r_")]
+    pairs_l = MIRROR[pairs_r]
+    pr, pl = pres[pairs_r].sum(), pres[pairs_l].sum()
+    c = np.cos(np.deg2rad(az))
+    swap = False
+    if abs(c) > 0.3:
+        near_is_r = c > 0
+        asym = (pr - pl) / max(pr + pl, 1.0)
+        if (asym < 0) == near_is_r and asym != 0:
+            swap = True
+        lr_conf = float(np.clip(0.5 + 10.0 * abs(asym), 0.5, 1.0))
+    else:
+        swap = bool(np.sin(np.deg2rad(az)) < 0)  # front/back: assume facing the camera
+        lr_conf = 0.75
+    if swap:
+        labels = {k: int(MIRROR[j]) for k, j in labels.items()}
+        conf = conf[MIRROR]
+        Tt = Tt[:, MIRROR]
+        az = (-az) % 360.0
+    conf = conf * np.where(np.arange(13) == 0, 1.0, lr_conf)
+    return Labelling(
+        labels=labels, confidence=conf, azimuth=az, f=f, model=Tt, phase=phase, scale=scale
+    )
+
+
+def _vote(dets, ids, nid, scale, az, phi0, f):
+    """Per-frame assignment of dots to template joints.
+
+    Returns votes ``(tracklets, 13)``, the fitted template of every frame ``(frames, 13,
+    2)`` (px, at the frame's smoothed phase, translated to its dots) and that phase
+    (cycles, ``(frames,)``).
+    """
+    n_frames = len(dets)
+    Tf = template2d(az)
+    cap = 0.25 * scale
+    tt = np.arange(n_frames)
+    k0 = np.rint((phi0 + f * tt) % 1.0 * NPH).astype(int) % NPH
+    loc = np.arange(-6, 7, 3)  # local phase refinement (deg)
+    best = np.zeros(n_frames)
+    shift = np.zeros((n_frames, 2))
+    for s in _chunks(n_frames, 128):
+        D, M = _pad(dets, tt[s])
+        ks = (k0[s, None] + loc) % NPH
+        c, sh = _align(D / scale, M, Tf[ks], 0.3)
+        b = np.argmin(c, axis=1)
+        best[s] = loc[b]
+        shift[s] = sh[np.arange(len(b)), b]
+    # a smooth phase (the rhythm may drift): running mean of the per-frame refinements
+    from scipy.ndimage import uniform_filter1d
+
+    counts = np.array([len(d) for d in dets])
+    off = uniform_filter1d(np.where(counts >= 4, best, 0.0), 31, mode="nearest")
+    phase = phi0 + f * tt + off / NPH
+    kp = np.rint(phase % 1.0 * NPH).astype(int) % NPH
+    kb = (k0 + best.astype(int)) % NPH
+    Tt = Tf[kb] * scale + shift[:, None, :] * scale  # (frames, 13, 2) px
+    votes = np.zeros((nid, 13))
+    for t in range(n_frames):
+        D = dets[t]
+        if len(D) == 0:
+            continue
+        d = np.linalg.norm(D[:, None, :] - Tt[t][None, :, :], axis=-1)  # (n, 13)
+        aug = np.concatenate([d, np.full((len(D), len(D)), cap)], axis=1)
+        r, cidx = linear_sum_assignment(aug)
+        m = cidx < 13
+        np.add.at(votes, (ids[t][r[m]], cidx[m]), 1.0)
+    return votes, (Tf[kp] + shift[:, None, :]) * scale, phase
+
+
+def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0):
+    """Label stray detections (of tracklets too short to vote) against a periodic model.
+
+    ``lab``: per-frame joint index of each detection (-1 = unlabelled), updated in place.
+    The model of joint j in frame t is the template ``model[t, j]`` (px) plus a residual
+    that is a Fourier series (``nharm`` harmonics) in the gait phase ``phase[t]``, fitted
+    to the labelled positions, plus a per-frame translation; each frame's unlabelled dots
+    go to its empty joints by Hungarian assignment within a gate of
+    ``clip(1.5 + 4 sd, *gate)`` px (sd: the joint's robust residual sd).  Joints with too
+    few labelled frames are not filled.
+    """
+    n = len(dets)
+    L = np.full((n, 13, 2), np.nan)
+    for t in range(n):
+        ok = lab[t] >= 0
+        L[t, lab[t][ok]] = dets[t][ok]
+    ang = 2 * np.pi * np.outer(phase, np.arange(1, nharm + 1))
+    B = np.concatenate([np.ones((n, 1)), np.cos(ang), np.sin(ang)], axis=1)  # (n, 2K+1)
+    have = np.isfinite(L[..., 0])
+    fit = have.sum(axis=0) >= max(12, 3 * B.shape[1])
+    delta = np.zeros((n, 2))
+    R = np.zeros((n, 13, 2))
+    sd = np.full(13, np.inf)
+    for _ in range(2):
+        Y = L - model - delta[:, None, :]
+        for j in np.nonzero(fit)[0]:
+            v = have[:, j]
+            w = v.copy()
+            for _ in range(2):
+                coef = np.linalg.lstsq(B[w], Y[w, j], rcond=None)[0]
+                e = np.linalg.norm(Y[v, j] - B[v] @ coef, axis=1)
+                mad = 1.4826 * np.median(e) + 0.1
+                w = v.copy()
+                w[v] = e < 3.0 * mad + 0.5
+            R[:, j] = B @ coef
+            sd[j] = mad
+        P = model + R
+        dd = L - P
+        cnt = have.sum(axis=1)
+        med = (
+            np.nanmedian(np.where(have[..., None], dd, np.nan), axis=1) if have.any() else dd[:, 0]
+        )
+        delta = np.where((cnt >= 3)[:, None], np.nan_to_num(med), 0.0)
+    P = model + R + delta[:, None, :]
+    g = np.clip(1.5 + 4.0 * sd, *gate)
+    # labels far off the model (a tracklet that wandered onto another dot): withdrawn
+    far = have & fit[None, :] & (np.linalg.norm(L - P, axis=-1) > reject * g[None, :])
+    for t in np.nonzero(far.any(axis=1))[0]:
+        lab[t][np.isin(lab[t], np.nonzero(far[t])[0])] = -1
+        have[t, far[t]] = False
+    for t in range(n):
+        free = np.nonzero(lab[t] < 0)[0]
+        empty = np.nonzero(fit & ~have[t])[0]
+        if not len(free) or not len(empty):
+            continue
+        d = np.linalg.norm(dets[t][free, None, :] - P[t, empty][None], axis=-1)
+        big = 1e6
+        c = np.where(d < g[empty][None, :], d, big)
+        r, k = linear_sum_assignment(c)
+        ok = c[r, k] < big
+        lab[t][free[r[ok]]] = empty[k[ok]]
+    return lab
+
+
+def _assign(votes, lengths, ids, n_frames):
+    """Tracklet -> joint, greedy by votes; tracklets sharing a joint never overlap."""
+    nid = len(lengths)
+    span = np.zeros((nid, 2), int)
+    span[:, 0] = n_frames
+    span[:, 1] = -1
+    for t, i in enumerate(ids):
+        if len(i):
+            span[i, 0] = np.minimum(span[i, 0], t)
+            span[i, 1] = np.maximum(span[i, 1], t)
+    occ = np.zeros((n_frames, 13), bool)
+    tt = np.concatenate([np.full(len(i), t) for t, i in enumerate(ids)] + [np.zeros(0, int)])
+    kk = np.concatenate(list(ids) + [np.zeros(0, int)]).astype(int)
+    order_k = np.argsort(kk, kind="stable")
+    bounds = np.searchsorted(kk[order_k], np.arange(nid + 1))
+    frames_of = [tt[order_k[bounds[k] : bounds[k + 1]]] for k in range(nid)]
+    labels = {}
+    cand = np.argwhere(votes >= np.maximum(2.0, 0.5 * lengths[:, None]))
+    order = np.argsort(-votes[cand[:, 0], cand[:, 1]], kind="stable")
+    good = np.zeros(13)
+    for k, j in cand[order]:
+        if k in labels or lengths[k] < 2 or (lengths[k] == 2 and votes[k, j] < 2):
+            continue
+        fr = frames_of[k]
+        if occ[fr, j].any():
+            continue
+        occ[fr, j] = True
+        labels[int(k)] = int(j)
+        good[j] += votes[k, j]
+    tot = np.zeros(13)
+    for k, j in labels.items():
+        tot[j] += lengths[k]
+    conf = np.where(tot > 0, good / np.maximum(tot, 1), 0.0)
+    return labels, conf
+
+
+def label_detections(dets, ids, alts, lab: Labelling) -> list[np.ndarray]:
+    """Joint index of every detection of every frame (-1: unlabelled).
+
+    The tracklet labels of ``lab``; where one dot was found but two mirror joints were
+    predicted there (``alts``: :attr:`gaitfit.video.link.Linker.alt` of each frame), the
+    dot goes to the joint nearer the camera side; then stray detections are labelled
+    against the periodic model (:func:`_fill`).
+    """
+    n = len(dets)
+    c = np.cos(np.deg2rad(lab.azimuth))
+    far = "l_" if c > 0.3 else ("r_" if c < -0.3 else None)
+    nid = int(max((i.max() for i in ids if len(i)), default=-1)) + 1
+    lut = np.full(nid + 1, -1)  # tracklet id -> joint (-1: none; index nid: no alt)
+    for k, j in lab.labels.items():
+        lut[k] = j
+    per_det = []
+    for t in range(n):
+        j = lut[ids[t]] if len(ids[t]) else np.zeros(0, int)
+        if far and len(j):
+            ja = lut[np.where(alts[t] >= 0, alts[t], nid)]
+            # one dot where two were predicted: the far one is the hidden one
+            far_j = np.array([JOINTS[x].startswith(far) if x >= 0 else False for x in ja])
+            flip = (j >= 0) & (ja >= 0) & (ja == MIRROR[np.maximum(j, 0)]) & far_j
+            j = np.where(flip, ja, j)
+        per_det.append(j.copy())
+    return _fill(dets, per_det, lab.model, lab.phase)
