@@ -1,9 +1,23 @@
 """Point-light video renderer: white Gaussian dots on black, with known truth.
 
 Conventions (DESIGN.md): image x to the right, y *down*, pixels, centre of the top-left
-pixel at (0, 0); the camera is :class:`gaitfit.camera.Camera` (azimuth 0 = side view from
-the walker's right, 45 = right front, 90 = front).  Input trajectories are 3D in the body
-world frame (x forward, y up, z to the walker's right).
+pixel at (0, 0); the camera is :class:`gaitfit.model.camera.Camera` (azimuth 0 = side view from
+the walker's right, 45 = right front, 90 = front), azimuth measured from the walker's
+heading.
+
+Units and orientation (:func:`placement`): any 3D trajectory is accepted -- motion
+capture in millimetres with z up, BVH in metres with y up, a Kinect recording walking
+toward the sensor, a synthesized walker in torso units.  Up is the ankles -> head
+direction, forward the mean hip velocity (on a treadmill, the ankles' swing axis), both
+snapped to a coordinate axis when within a few degrees, so data already in the body
+world frame (x forward, y up, z to the walker's right) are used exactly as they are; a
+left-handed recording is mirrored so that ``r_`` joints stay on the walker's right.
+Scale: ``scale=`` pixels per data unit when given; data in ``"torso"`` units are drawn
+at the camera's ``scale`` pixels per unit (default 100); any other units are measured in
+torsos (median shoulder-midpoint to hip-midpoint distance) and drawn at ``scale`` pixels
+per torso, shrunk if the followed figure would fill more than 90 % of the image.  A
+trajectory none of whose dots would land in the image raises ``GaitfitError`` instead of
+writing a blank video.
 
 A dot is the pixel-integrated (anti-aliased) isotropic Gaussian of standard deviation
 ``dot_sigma`` pixels centred at the projected joint, with peak value ``amplitude`` above
@@ -24,6 +38,7 @@ hip) come and go.  Combine with ``mask`` to hide them as Cutting did.
 from __future__ import annotations
 
 import functools
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import NamedTuple
@@ -31,6 +46,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import erf
 
+from ..core.bodyframe import side_basis
 from ..core.trajectory import JOINT_INDEX, JOINTS, Trajectory
 from ..errors import GaitfitError
 from ..io.atomic import atomic_path
@@ -40,9 +56,11 @@ from .frames import resolve_codec, write_video
 
 __all__ = [
     "MASK_PRESETS",
+    "Placement",
     "RenderTruth",
     "cutting_schedule",
     "gait_phase",
+    "placement",
     "render_frames",
     "render_truth",
     "render_video",
@@ -61,6 +79,9 @@ MASK_PRESETS: dict[str, tuple[str, ...]] = {
 
 # Capsule body model for depth occlusion: (joint a, joint b, radius in torso units).  The
 # names "neck" and "pelvis" are the shoulder and hip midpoints.
+_RS, _LS = JOINT_INDEX["r_shoulder"], JOINT_INDEX["l_shoulder"]
+_RH, _LH = JOINT_INDEX["r_hip"], JOINT_INDEX["l_hip"]
+
 _CAPSULES = (
     ("neck", "pelvis", 0.22),
     ("r_shoulder", "r_hip", 0.14),
@@ -160,6 +181,95 @@ def cutting_schedule(phase_deg) -> np.ndarray:
     return vis
 
 
+# --------------------------------------------------------------------------- placement
+class Placement(NamedTuple):
+    """How a 3D trajectory is put in front of the camera (:func:`placement`).
+
+    Attributes:
+        basis: ``(3, 3)``, columns the walker's forward, up and right unit vectors in
+            the data's coordinates; ``positions @ basis`` is the body world frame
+            (x forward, y up, z right) of :mod:`gaitfit.model.camera`.
+        factor: render units per data unit (the camera's ``scale`` is pixels per
+            render unit; 1 for torso-unit data).
+        mirrored: the data's coordinate system is left-handed (its ``r_`` joints lie on
+            the left of forward x up); ``basis`` then includes the reflection that puts
+            them on the walker's right.
+        torso: median torso length (shoulder midpoint to hip midpoint) in data units.
+    """
+
+    basis: np.ndarray
+    factor: float
+    mirrored: bool
+    torso: float
+
+
+def _snap(v: np.ndarray, deg: float) -> np.ndarray:
+    k = int(np.argmax(np.abs(v)))
+    if abs(v[k]) > np.cos(np.deg2rad(deg)) * np.linalg.norm(v):
+        return np.sign(v[k]) * np.eye(3)[k]
+    return v / np.linalg.norm(v)
+
+
+def placement(traj3d: Trajectory, camera: Camera, *, scale=None, follow: bool = True):
+    """Orientation and scale that put any 3D walker in view (:class:`Placement`).
+
+    Up and forward are read off the joints (:func:`gaitfit.core.bodyframe.side_basis`:
+    up = ankles -> head, forward = the mean hip velocity or, on a treadmill, the ankles'
+    swing axis), each snapped to a coordinate axis within 5 deg (up) and 2 deg
+    (forward), so a walker already in the body world frame is left exactly as it is;
+    right = forward x up (mirrored when the data's ``r_`` joints say otherwise).
+    Scale: ``scale`` pixels per data unit if given; else data in ``"torso"`` units keep
+    ``camera.scale`` pixels per unit; other units are measured in torsos (the median
+    shoulder-midpoint to hip-midpoint distance) and drawn at ``camera.scale`` pixels per
+    torso, shrunk if needed so that the followed figure fills at most 90 % of the image.
+    """
+    pos = _check_traj(traj3d)
+    B = side_basis(pos)
+    fwd = _snap(B[:, 0], 2.0)
+    up = _snap(B[:, 1], 5.0)
+    fwd = fwd - (fwd @ up) * up
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, up)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        lat = np.nanmean(
+            (pos[:, _RS] - pos[:, _LS]) + (pos[:, _RH] - pos[:, _LH]), axis=0
+        )  # the walker's own right, summed over shoulders and hips
+        neck = 0.5 * (pos[:, _RS] + pos[:, _LS])
+        pelvis = 0.5 * (pos[:, _RH] + pos[:, _LH])
+        torso = float(np.nanmedian(np.linalg.norm(neck - pelvis, axis=-1)))
+    mirrored = bool(np.all(np.isfinite(lat)) and lat @ right < 0)
+    if mirrored:
+        right = -right
+    basis = np.stack([fwd, up, right], axis=1)
+    if scale is not None:
+        if not (np.isfinite(scale) and scale > 0):
+            raise GaitfitError(f"scale must be a positive number of pixels per unit, got {scale}")
+        factor = float(scale) / float(camera.scale)
+    elif traj3d.units == "torso":
+        factor = 1.0
+    else:
+        if not (np.isfinite(torso) and torso > 0):
+            raise GaitfitError(
+                "cannot measure the torso (shoulders and hips missing) to scale the walker; "
+                "pass scale= (pixels per data unit)"
+            )
+        factor = 1.0 / torso
+        if follow:  # keep the followed figure within 90 % of the image
+            q = pos @ basis * factor
+            tg = 0.5 * (q[:, _RH] + q[:, _LH])
+            img = np.asarray(project(camera, q, tg[:, None, :]), float)
+            w, h = camera.image_size
+            c = np.array([(w - 1) / 2, (h - 1) / 2])
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                ext = np.nanmax(np.abs(img - c).reshape(-1, 2), axis=0)
+            room = 0.45 * np.array([w, h])
+            if np.all(np.isfinite(ext)) and np.any(ext > room):
+                factor *= float(np.min(room / np.maximum(ext, 1e-9)))
+    return Placement(basis=basis, factor=float(factor), mirrored=mirrored, torso=torso)
+
+
 # --------------------------------------------------------------------------- truth
 def _check_traj(traj3d) -> np.ndarray:
     if not isinstance(traj3d, Trajectory):
@@ -171,8 +281,9 @@ def _check_traj(traj3d) -> np.ndarray:
     return np.asarray(traj3d.canonical().positions, float)
 
 
-def _targets(pos: np.ndarray, camera: Camera, follow: bool) -> np.ndarray:
-    """Per-frame camera target (world): the pelvis if following, else fixed."""
+def _targets(pos: np.ndarray, camera: Camera, follow: bool, target=None) -> np.ndarray:
+    """Per-frame camera target (render frame): the pelvis if following, else ``target``
+    (the camera's, placed like the data) or the mean pelvis."""
     if follow:
         pel = np.nanmean(pos[:, [JOINT_INDEX["r_hip"], JOINT_INDEX["l_hip"]]], axis=1)
         if not np.all(np.isfinite(pel)):
@@ -182,8 +293,8 @@ def _targets(pos: np.ndarray, camera: Camera, follow: bool) -> np.ndarray:
             for k in range(3):
                 pel[:, k] = np.interp(np.arange(len(pel)), np.nonzero(good)[0], pel[good, k])
         return pel
-    if camera.target is not None:
-        return np.broadcast_to(np.asarray(camera.target, float), (pos.shape[0], 3)).copy()
+    if target is not None:
+        return np.broadcast_to(np.asarray(target, float), (pos.shape[0], 3)).copy()
     # fixed camera: the mean pelvis position of the whole sequence
     pel = np.nanmean(pos[:, [JOINT_INDEX["r_hip"], JOINT_INDEX["l_hip"]]], axis=(0, 1))
     return np.broadcast_to(pel, (pos.shape[0], 3)).copy()
@@ -253,8 +364,14 @@ def render_truth(
     drop: float = 0.0,
     spurious: int = 0,
     seed: int = 0,
+    scale: float | None = None,
 ) -> RenderTruth:
     """Image positions (px, x right, y down) and visibility of every joint, every frame.
+
+    Any 3D trajectory, any units and orientation: it is turned and scaled into view by
+    :func:`placement` (``scale``: pixels per data unit, else automatic).  Raises
+    :class:`~gaitfit.errors.GaitfitError` when no joint of any frame would land in the
+    image (never a blank video).
 
     ``follow``: keep the pelvis at the image centre (else a fixed camera at
     ``camera.target`` or the mean pelvis).  ``occlusion``: ``"none"``, ``"depth"``,
@@ -269,13 +386,19 @@ def render_truth(
     if not 0.0 <= float(drop) < 1.0:
         raise GaitfitError(f"drop must be a fraction in [0, 1), got {drop}")
     T = pos.shape[0]
-    tg = _targets(pos, camera, follow)
+    pl = placement(traj3d, camera, scale=scale, follow=follow)
+    pos = (pos @ pl.basis) * pl.factor  # body world frame, render units
+    target = (
+        None if camera.target is None else (np.asarray(camera.target, float) @ pl.basis) * pl.factor
+    )
+    tg = _targets(pos, camera, follow, target)
     img = np.asarray(project(camera, pos, tg[:, None, :]), float)
     vis = np.all(np.isfinite(img), axis=-1)
     if occlusion == "depth":
         vis &= _depth_visibility(pos, camera, tg, img)
     elif occlusion == "cutting":
-        ph = gait_phase(traj3d) if phase is None else np.asarray(phase, float)
+        body = traj3d.canonical().with_positions(pos)
+        ph = gait_phase(body) if phase is None else np.asarray(phase, float)
         if ph.shape != (T,):
             raise GaitfitError(f"phase must have one value per frame ({T}), got {ph.shape}")
         vis &= cutting_schedule(360.0 * ph)
@@ -286,6 +409,12 @@ def render_truth(
     w, h = camera.image_size
     inside = (img[..., 0] > -0.5) & (img[..., 0] < w - 0.5)
     inside &= (img[..., 1] > -0.5) & (img[..., 1] < h - 0.5)
+    if not inside.any():
+        raise GaitfitError(
+            f"nothing would be on screen: no joint of any frame lands in the {w}x{h} image "
+            f"(data in {traj3d.units!r} units); pass scale= (pixels per data unit), a larger "
+            "image size, or follow the walker"
+        )
     vis &= inside
     sp = np.zeros((T, int(spurious), 2))
     if spurious:
@@ -335,6 +464,7 @@ def render_frames(
     drop: float = 0.0,
     spurious: int = 0,
     seed: int = 0,
+    scale: float | None = None,
     truth: RenderTruth | None = None,
 ) -> Iterator[np.ndarray]:
     """Yield ``(height, width)`` uint8 frames of the point-light walker.
@@ -358,6 +488,7 @@ def render_frames(
             drop=drop,
             spurious=spurious,
             seed=seed,
+            scale=scale,
         )
     w, h = camera.image_size
     rng = np.random.default_rng(seed + 1)
@@ -428,7 +559,7 @@ def render_video(
         cam,
         **{
             k: kwargs[k]
-            for k in ("follow", "occlusion", "mask", "phase", "drop", "spurious", "seed")
+            for k in ("follow", "occlusion", "mask", "phase", "drop", "spurious", "seed", "scale")
             if k in kwargs
         },
     )
