@@ -2,13 +2,14 @@
 
 Image coordinates ``[x, y]`` (px, x right, y down).  A projected template of the
 thesis's walker (:mod:`gaitfit.video.template`, default Table 3 motion) is fitted over
-azimuth, gait phase (constant rhythm), scale and per-frame translation; each frame's
-dots are assigned to template joints, each tracklet takes the label most of its frames
-vote for, tracklets sharing a label never overlap in time (gap closing across
-occlusions); the left/right ambiguity of an orthographic view is resolved by occlusion
-(the side nearer the camera is hidden less often).  Tracklets without a clear label are
-left out (NaN), not guessed; stray detections are then labelled against a periodic model
-fitted to the labelled ones (:func:`label_detections`).
+azimuth, body proportions (head, arm and leg lengths: real walkers are not Table 3's),
+gait phase (constant rhythm), scale and per-frame translation.  Each frame's dots are
+assigned to template joints and each tracklet takes the label most of its frames vote
+for; tracklets sharing a label never overlap in time (gap closing across occlusions).
+Tracklets the vote left out go to joints left empty in their frames (nearest within
+0.6 torso).  Left and right are then settled by :mod:`gaitfit.video.sides`.
+Stray detections are labelled against a periodic model fitted to the labelled ones
+(:func:`label_detections`).
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..core.trajectory import JOINT_INDEX, JOINTS
+from ..core.trajectory import JOINTS
 from ..errors import GaitfitError
-from .template import MIRROR, NPH, template2d, template3d
+from .sides import LeftRight, decide_left_right, presence
+from .template import MIRROR, NPH, adapt_template, template2d, template3d
 
 __all__ = ["Labelling", "label", "label_tracks", "label_detections"]
 
@@ -37,6 +39,7 @@ class Labelling(NamedTuple):
         model: ``(frames, 13, 2)`` fitted template of every frame (px).
         phase: ``(frames,)`` smoothed gait phase (cycles).
         scale: px per torso unit.
+        left_right: the :class:`LeftRight` decision (after it was applied).
     """
 
     labels: dict
@@ -46,6 +49,7 @@ class Labelling(NamedTuple):
     model: np.ndarray
     phase: np.ndarray
     scale: float
+    left_right: LeftRight
 
 
 def _masked_median(v, w):
@@ -109,14 +113,14 @@ def _chunks(n, size):
     return [slice(i, min(i + size, n)) for i in range(0, n, size)]
 
 
-def _fit_view(D, M):
+def _fit_view(D, M, t3=None):
     """Azimuth (deg) minimising the template cost on the sample frames ``D``, ``M``:
     a 15-deg grid on every other frame and 24 phases, then 2.5-deg steps, 36 phases."""
 
     def score(az_list, D, M, every):
         out = []
         for az in az_list:
-            c, _ = _align(D, M, template2d(az)[None, ::every], 0.3)
+            c, _ = _align(D, M, template2d(az, t3)[None, ::every], 0.3)
             out.append(c.min(axis=1).sum())
         return np.array(out)
 
@@ -126,10 +130,11 @@ def _fit_view(D, M):
     return float(fine[np.argmin(score(fine, D, M, 10))] % 360.0)
 
 
-def _fit_rhythm(D, M, tt, az):
+def _fit_rhythm(D, M, tt, az, t3=None):
     """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
-    ``phi_t = phi0 + f t`` (cycles, f in cycles per frame)."""
-    T = template2d(az)[None, ::10]  # 36 phases
+    ``phi_t = phi0 + f t`` (cycles, f in cycles per frame); returns ``phi0, f`` and the
+    template cost of that rhythm on a subsample of the frames."""
+    T = template2d(az, t3)[None, ::10]  # 36 phases
     cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
     c = np.concatenate(cs) if cs else np.zeros((0, 36))
     k = np.argmin(c, axis=1)
@@ -149,30 +154,38 @@ def _fit_rhythm(D, M, tt, az):
     fbest = fine[kb]
     phi0 = np.angle(z[kb]) / (4 * np.pi)
     # choose phi0 or phi0 + 1/2 by template cost
-    Tf = template2d(az)
+    Tf = template2d(az, t3)
     sub = np.arange(0, len(tt), max(1, len(tt) // 40))
     costs = []
     for off in (0.0, 0.5):
         kk = np.rint((phi0 + off + fbest * tt[sub]) % 1.0 * NPH).astype(int) % NPH
         costs.append(_align(D[sub], M[sub], Tf[kk][:, None], 0.3)[0].sum())
     phi0 = phi0 + (0.5 if costs[1] < costs[0] else 0.0)
-    return float(phi0), float(fbest)
+    return float(phi0), float(fbest), float(min(costs))
 
 
-def label_tracks(dets, ids):
+def label_tracks(dets, ids, *, facing=None):
     """Label tracklets as joints.  Returns ``(labels, confidence, azimuth, period)``.
 
     ``dets``/``ids``: per-frame detections (px) and tracklet ids from :func:`gaitfit.video.link.link`;
     ``labels`` maps tracklet id to joint index, ``confidence`` is ``(13,)`` in 0..1,
     azimuth in degrees, period in frames (the frame rate plays no part).
     """
-    lab = label(dets, ids)
+    lab = label(dets, ids, facing=facing)
     return lab.labels, lab.confidence, lab.azimuth, 1.0 / lab.f
 
 
-def label(dets, ids) -> Labelling:
+def label(dets, ids, *, facing: str | None = None) -> Labelling:
     """View, rhythm and tracklet labels (:class:`Labelling`), with the per-frame template
-    model that :func:`label_detections` uses to label stray detections."""
+    model that :func:`label_detections` uses to label stray detections.
+
+    ``facing``: ``"toward"`` (the walker approaches the camera side) or ``"away"``;
+    given, it decides left/right in every oblique view; ``None``: occlusion decides
+    when its asymmetry is significant, else the prior ``"toward"`` (as in the thesis's
+    45 deg display) -- :func:`decide_left_right`.
+    """
+    if facing not in (None, "toward", "away"):
+        raise GaitfitError(f"facing must be 'toward' or 'away', got {facing!r}")
     n_frames = len(dets)
     nid = int(max((i.max() for i in ids if len(i)), default=-1)) + 1
     lengths = np.bincount(np.concatenate([i for i in ids] + [np.zeros(0, int)]), minlength=nid)
@@ -185,9 +198,9 @@ def label(dets, ids) -> Labelling:
             ext.append(np.ptp(D[:, 1]))
     if not ext:
         raise GaitfitError("no frame has 5 or more persistent dots; is this a point-light walker?")
+    ext = float(np.median(ext))
     t3 = template3d()
-    text = float(np.median(t3[:, 0, 1] - t3[:, [11, 12], 1].min(axis=1)))
-    scale = float(np.median(ext)) / text
+    scale = ext / _extent(t3)
     # view: 24 frames spread over the video, persistent dots only
     sample = np.unique(np.linspace(0, n_frames - 1, min(n_frames, 24)).astype(int))
     D, M = _pad(dets, sample, lambda t: lengths[ids[t]] >= 5)
@@ -195,6 +208,11 @@ def label(dets, ids) -> Labelling:
     if not good.any():
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
     az = _fit_view(D[good] / scale, M[good])
+    # body proportions (head, arms, legs) of this walker, then the view again
+    t3 = _fit_proportions(D[good], M[good], az, ext)
+    if t3 is not template3d():
+        scale = ext / _extent(t3)
+        az = _fit_view(D[good] / scale, M[good], t3)
     # rhythm: all frames of a short video, else 5 runs of 30 consecutive frames spread
     # over it (dense runs: no aliasing in the period search)
     if n_frames <= 150:
@@ -206,39 +224,81 @@ def label(dets, ids) -> Labelling:
     good = M.sum(axis=1) >= 4
     if good.sum() < 3:
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
-    phi0, f = _fit_rhythm(D[good] / scale, M[good], tt[good], az)
-    votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f)
+    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3)
+    # a walker centred in the image looks alike from the front and the back quarter
+    # (az, 180 - az) in any one frame; only the rhythm (phase moving forward) differs
+    back = (180.0 - az) % 360.0
+    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3)
+    if c2 < 0.9 * cost:
+        az, phi0, f = back, p2, f2
+    votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
     labels, conf = _assign(votes, lengths, ids, n_frames)
-    # left/right: the side nearer the camera is hidden less often
-    pres = np.zeros(13)
-    for k, j in labels.items():
-        pres[j] += lengths[k]
-    pairs_r = [JOINT_INDEX[j] for j in JOINTS if j.startswith("r_")]
-    pairs_l = MIRROR[pairs_r]
-    pr, pl = pres[pairs_r].sum(), pres[pairs_l].sum()
-    c = np.cos(np.deg2rad(az))
-    swap = False
-    if abs(c) > 0.3:
-        near_is_r = c > 0
-        asym = (pr - pl) / max(pr + pl, 1.0)
-        if (asym < 0) == near_is_r and asym != 0:
-            swap = True
-        lr_conf = float(np.clip(0.5 + 10.0 * abs(asym), 0.5, 1.0))
-    else:
-        swap = bool(np.sin(np.deg2rad(az)) < 0)  # front/back: assume facing the camera
-        lr_conf = 0.75
-    if swap:
+    labels = _complete(labels, dets, ids, lengths, Tt, scale)
+    conf = _vote_share(votes, labels, lengths)
+    # left/right (orthographic views show a walker and its mirror image at -az alike)
+    present = presence(labels, ids, n_frames)
+    counts = np.array([len(d) for d in dets])
+    lr = decide_left_right(present, az, 1.0 / f, n_detected=counts, facing=facing)
+    if lr.swap:
         labels = {k: int(MIRROR[j]) for k, j in labels.items()}
         conf = conf[MIRROR]
         Tt = Tt[:, MIRROR]
         az = (-az) % 360.0
-    conf = conf * np.where(np.arange(13) == 0, 1.0, lr_conf)
+    conf = conf * np.where(np.arange(13) == 0, 1.0, lr.confidence)
     return Labelling(
-        labels=labels, confidence=conf, azimuth=az, f=f, model=Tt, phase=phase, scale=scale
+        labels=labels,
+        confidence=conf,
+        azimuth=az,
+        f=f,
+        model=Tt,
+        phase=phase,
+        scale=scale,
+        left_right=lr,
     )
 
 
-def _vote(dets, ids, nid, scale, az, phi0, f):
+def _extent(t3) -> float:
+    """Median height (torso units) of a template from the head to the lower ankle."""
+    return float(np.median(t3[:, 0, 1] - t3[:, [11, 12], 1].min(axis=1)))
+
+
+#: Proportion factors tried by :func:`_fit_proportions` (1 = Table 3's walker).
+_PROPORTIONS = {
+    "legs": (0.9, 1.0, 1.1, 1.2, 1.3, 1.4),
+    "arms": (0.6, 0.7, 0.8, 0.9, 1.0, 1.1),
+    "head": (0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1),
+}
+
+
+def _fit_proportions(D, M, az, ext, *, gain=0.03):
+    """Template with the head, arm and leg proportions that best fit the sample frames
+    ``D`` (px), ``M`` at azimuth ``az`` (coordinate descent, two rounds, the chamfer cost
+    of :func:`_align` in px at 36 phases); the default template unless the cost falls
+    by more than ``gain`` (so a Table 3 walker keeps the exact template)."""
+    base = template3d()
+
+    def cost(k):
+        t3 = adapt_template(base, **k)
+        s = ext / _extent(t3)
+        c, _ = _align(D / s, M, template2d(az, t3)[None, ::10], 0.3)
+        return float(c.min(axis=1).sum() * s)
+
+    k = {"legs": 1.0, "arms": 1.0, "head": 1.0}
+    c0 = best = cost(k)
+    for _ in range(2):
+        for name, grid in _PROPORTIONS.items():
+            for v in grid:
+                if v == k[name]:
+                    continue
+                c = cost({**k, name: v})
+                if c < best:
+                    best, k = c, {**k, name: v}
+    if best < (1.0 - gain) * c0:
+        return adapt_template(base, **k)
+    return base
+
+
+def _vote(dets, ids, nid, scale, az, phi0, f, t3=None):
     """Per-frame assignment of dots to template joints.
 
     Returns votes ``(tracklets, 13)``, the fitted template of every frame ``(frames, 13,
@@ -246,7 +306,7 @@ def _vote(dets, ids, nid, scale, az, phi0, f):
     (cycles, ``(frames,)``).
     """
     n_frames = len(dets)
-    Tf = template2d(az)
+    Tf = template2d(az, t3)
     cap = 0.25 * scale
     tt = np.arange(n_frames)
     k0 = np.rint((phi0 + f * tt) % 1.0 * NPH).astype(int) % NPH
@@ -346,6 +406,41 @@ def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0):
     return lab
 
 
+def _complete(labels, dets, ids, lengths, model, scale, *, gate=0.6, min_len=3):
+    """Give unlabelled tracklets to joints left empty in their frames.
+
+    A tracklet of at least ``min_len`` frames whose dots the template vote left out
+    (real walkers are not Table 3's) goes to the joint that is free in all its frames
+    and nearest on median over them to the fitted template ``model`` (px), within
+    ``gate`` torso units; nearest pairs first.  So no joint stays empty (NaN) while an
+    unexplained dot follows it.
+    """
+    n_frames = len(dets)
+    present = presence(labels, ids, n_frames)
+    frames_of: dict[int, list] = {}
+    for t, i in enumerate(ids):
+        for m, k in enumerate(i):
+            if int(k) not in labels and lengths[k] >= min_len:
+                frames_of.setdefault(int(k), []).append((t, m))
+    cand = []
+    for k, fm in frames_of.items():
+        tt = np.array([t for t, _ in fm])
+        pts = np.array([dets[t][m] for t, m in fm])
+        free = ~present[tt].any(axis=0)
+        if not free.any():
+            continue
+        d = np.median(np.linalg.norm(pts[:, None, :] - model[tt], axis=-1), axis=0)  # (13,)
+        for j in np.nonzero(free & (d < gate * scale))[0]:
+            cand.append((float(d[j]), k, int(j), tt))
+    out = dict(labels)
+    for _, k, j, tt in sorted(cand, key=lambda c: c[0]):
+        if k in out or present[tt, j].any():
+            continue
+        out[k] = j
+        present[tt, j] = True
+    return out
+
+
 def _assign(votes, lengths, ids, n_frames):
     """Tracklet -> joint, greedy by votes; tracklets sharing a joint never overlap."""
     nid = len(lengths)
@@ -365,7 +460,6 @@ def _assign(votes, lengths, ids, n_frames):
     labels = {}
     cand = np.argwhere(votes >= np.maximum(2.0, 0.5 * lengths[:, None]))
     order = np.argsort(-votes[cand[:, 0], cand[:, 1]], kind="stable")
-    good = np.zeros(13)
     for k, j in cand[order]:
         if k in labels or lengths[k] < 2 or (lengths[k] == 2 and votes[k, j] < 2):
             continue
@@ -374,12 +468,17 @@ def _assign(votes, lengths, ids, n_frames):
             continue
         occ[fr, j] = True
         labels[int(k)] = int(j)
-        good[j] += votes[k, j]
-    tot = np.zeros(13)
+    return labels, _vote_share(votes, labels, lengths)
+
+
+def _vote_share(votes, labels, lengths) -> np.ndarray:
+    """``(13,)`` per joint: the share of its labelled frames whose dot the template vote
+    also gave it (0 for a joint never labelled)."""
+    good, tot = np.zeros(13), np.zeros(13)
     for k, j in labels.items():
+        good[j] += votes[k, j]
         tot[j] += lengths[k]
-    conf = np.where(tot > 0, good / np.maximum(tot, 1), 0.0)
-    return labels, conf
+    return np.where(tot > 0, good / np.maximum(tot, 1), 0.0)
 
 
 def label_detections(dets, ids, alts, lab: Labelling) -> list[np.ndarray]:

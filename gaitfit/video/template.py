@@ -23,6 +23,7 @@ __all__ = [
     "template_coefficients",
     "template3d",
     "template2d",
+    "adapt_template",
     "image_basis",
 ]
 
@@ -70,9 +71,35 @@ def image_basis(az_deg: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array([np.cos(a), 0.0, -np.sin(a)]), np.array([0.0, -1.0, 0.0])
 
 
-def template2d(az_deg: float) -> np.ndarray:
+def adapt_template(
+    t3: np.ndarray, *, head: float = 1.0, arms: float = 1.0, legs: float = 1.0
+) -> np.ndarray:
+    """The template with other body proportions (real walkers are not Table 3's).
+
+    ``head``: the head's offset from the shoulder midpoint scaled; ``arms``: elbows and
+    wrists scaled about their shoulder; ``legs``: knees and ankles scaled about their
+    hip.  All factors 1 return ``t3`` itself.
+    """
+    if head == arms == legs == 1.0:
+        return t3
+    t = np.array(t3, float)
+    J = JOINT_INDEX
+    neck = 0.5 * (t[:, J["r_shoulder"]] + t[:, J["l_shoulder"]])
+    t[:, J["head"]] = neck + head * (t[:, J["head"]] - neck)
+    for side in "rl":
+        for root, ends, k in (
+            ("shoulder", ("elbow", "wrist"), arms),
+            ("hip", ("knee", "ankle"), legs),
+        ):
+            o = t[:, J[f"{side}_{root}"]]
+            for e in ends:
+                t[:, J[f"{side}_{e}"]] = o + k * (t[:, J[f"{side}_{e}"]] - o)
+    return t
+
+
+def template2d(az_deg: float, t3: np.ndarray | None = None) -> np.ndarray:
     """``(360, 13, 2)`` template image offsets ``[x, y]`` (torso units, y down) at
-    ``az_deg``."""
-    t3 = template3d()
+    ``az_deg``, of ``t3`` (default :func:`template3d`)."""
+    t3 = template3d() if t3 is None else t3
     r, d = image_basis(az_deg)
     return np.stack([t3 @ r, t3 @ d], axis=-1)

@@ -57,6 +57,11 @@ class TrackResult(NamedTuple):
         detections: per-frame ``(n, 2)`` detections (px).
         tracklet_ids: per-frame tracklet id of each detection.
         labels: ``{tracklet id: joint index}`` of the labelled tracklets.
+        lr_confidence: confidence (0.5 = coin toss .. 1) that left and right are not
+            swapped (:class:`gaitfit.video.label.LeftRight`).
+        lr_method: what decided left/right: ``"occlusion"``, ``"facing prior"``,
+            ``"facing given"`` or ``"undetermined"``.
+        lr_p_value: p of the occlusion asymmetry test (two-sided; NaN: not run).
     """
 
     trajectory: Trajectory
@@ -68,13 +73,20 @@ class TrackResult(NamedTuple):
     detections: list
     tracklet_ids: list
     labels: dict
+    lr_confidence: float = float("nan")
+    lr_method: str = ""
+    lr_p_value: float = float("nan")
 
 
-def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> TrackResult:
+def track_frames(
+    frames: Iterable, fps: float, *, progress=None, sigma=None, facing: str | None = None
+) -> TrackResult:
     """Track an iterable of frames (2D arrays) at ``fps`` Hz; frames are consumed one by
     one and not kept.  Returns a :class:`TrackResult` (image coordinates, px, y down).
 
     ``sigma``: dot sd in px (default: measured on the first frame with 3 or more dots).
+    ``facing``: ``"toward"``/``"away"`` the camera, or ``None`` (occlusion if
+    significant, else toward; :func:`gaitfit.video.label.decide_left_right`).
     ``progress`` is accepted for symmetry with :func:`track_video_result` (which draws
     the bar); frames passed here are not wrapped.
     """
@@ -106,7 +118,9 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
             f"only {int(np.median(counts))} dots per frame (median); a point-light walker "
             "needs at least 5 visible joints to be labelled"
         )
-    lab = label(dets, ids)
+    if facing not in (None, "toward", "away"):
+        raise GaitfitError(f"facing must be 'toward' or 'away', got {facing!r}")
+    lab = label(dets, ids, facing=facing)
     per_det = label_detections(dets, ids, alts, lab)
     pos = np.full((n, 13, 2), np.nan)
     for t in range(n):
@@ -124,12 +138,15 @@ def track_frames(frames: Iterable, fps: float, *, progress=None, sigma=None) -> 
         detections=dets,
         tracklet_ids=ids,
         labels=lab.labels,
+        lr_confidence=float(lab.left_right.confidence),
+        lr_method=lab.left_right.method,
+        lr_p_value=float(lab.left_right.p_value),
     )
 
 
-def track_video_result(path, *, progress=None, sigma=None) -> TrackResult:
+def track_video_result(path, *, progress=None, sigma=None, facing=None) -> TrackResult:
     """Track a video file; returns the full :class:`TrackResult`.  ``progress``: a bar on
-    stderr (default: when stderr is a terminal)."""
+    stderr (default: when stderr is a terminal); ``facing`` as in :func:`track_frames`."""
     frames = read_frames(path)
     first = next(frames)  # raises GaitfitError for bad files
     fps, n = video_info(path)
@@ -138,10 +155,10 @@ def track_video_result(path, *, progress=None, sigma=None) -> TrackResult:
         yield first
         yield from frames
 
-    return track_frames(progress_bar(chain(), n or None, progress), fps, sigma=sigma)
+    return track_frames(progress_bar(chain(), n or None, progress), fps, sigma=sigma, facing=facing)
 
 
-def track_video(path, *, progress=None) -> Trajectory:
+def track_video(path, *, progress=None, facing=None) -> Trajectory:
     """Track a point-light video: labelled 2D joints (px, x right, y down), fps of the
     video, NaN where a joint was not seen or could not be labelled."""
-    return track_video_result(path, progress=progress).trajectory
+    return track_video_result(path, progress=progress, facing=facing).trajectory

@@ -1,0 +1,119 @@
+"""Left and right without occlusion (the facing prior), with it (a significance test),
+and real walkers labelled against the render truth (issue 14)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitfit import io as gio
+from gaitfit.core.trajectory import JOINT_INDEX, Trajectory
+from gaitfit.model.camera import Camera
+from gaitfit.model.patterns import pattern
+from gaitfit.model.walker import synthesize
+from gaitfit.video.render import render_frames, render_truth
+from gaitfit.video.sides import ALPHA, decide_left_right, occlusion_asymmetry_test
+from gaitfit.video.template import MIRROR
+from gaitfit.video.track import track_frames
+
+CMU = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "external" / "cmu-mocap"
+if not CMU.is_dir():  # a worktree beside the main checkout
+    CMU = Path("/work/shared/data/external/cmu-mocap")
+LEGS = [JOINT_INDEX[j] for j in ("r_knee", "l_knee", "r_ankle", "l_ankle")]
+
+
+def _track(traj, az, *, occlusion="none", facing=None, noise=3.0):
+    cam = Camera(azimuth_deg=az, image_size=(640, 480))
+    truth = render_truth(traj, cam, occlusion=occlusion)
+    frames = render_frames(traj, cam, truth=truth, noise_sd=noise, seed=1)
+    return track_frames(frames, traj.fps, facing=facing), truth
+
+
+def _right(res, truth, tol=1.0):
+    """Share of (frame, joint) right: a visible joint within ``tol`` px of its truth, a
+    hidden one NaN; and the share matching the mirror joint instead."""
+    P = np.asarray(res.trajectory.positions)
+    have = np.isfinite(P[..., 0])
+    good = have & (np.linalg.norm(P - truth.positions, axis=-1) < tol)
+    mirror = have & (np.linalg.norm(P - truth.positions[:, MIRROR], axis=-1) < tol)
+    mirror &= MIRROR[None, :] != np.arange(13)
+    return float(np.where(truth.visible, good, ~have).mean()), float(mirror.mean())
+
+
+@pytest.mark.parametrize("az", [30, 45, 60])
+@pytest.mark.parametrize("name", ["1.10-4.00", "0.98-0.25", "1.04-1.00", "1.10-0.25"])
+def test_thesis_walkers_without_occlusion(name, az):
+    """White dots, noise 3, no occlusion: nothing tells the sides apart but the facing
+    prior (the walker comes toward the camera side, as in the thesis's 45 deg display)."""
+    res, truth = _track(synthesize(pattern(name), fps=30, cycles=3), az)
+    right, mirrored = _right(res, truth)
+    assert right >= 0.98 and mirrored < 0.01, (right, mirrored)
+    assert res.lr_method == "facing prior" and res.lr_p_value >= ALPHA
+    assert res.lr_confidence == 0.75
+    assert res.azimuth_deg == pytest.approx(az, abs=5)
+
+
+def test_facing_away_mirrors_and_cutting_occlusion_is_significant():
+    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=3)
+    res, truth = _track(tr, 45, facing="away")
+    right, mirrored = _right(res, truth)
+    assert mirrored > 0.9 and res.lr_method == "facing given"
+    assert res.azimuth_deg == pytest.approx(315, abs=5)
+    tr8 = synthesize(pattern("1.10-4.00"), fps=30, cycles=8)
+    res, truth = _track(tr8, 45, occlusion="cutting", noise=0.0)
+    assert res.lr_method == "occlusion" and res.lr_p_value < 1e-3
+    assert _right(res, truth)[0] >= 0.99
+    with pytest.raises(Exception, match="facing must be"):
+        _track(tr, 45, facing="left")
+
+
+def test_occlusion_asymmetry_test():
+    rng = np.random.default_rng(0)
+    n, period = 240, 30.0
+    phase = np.arange(n) % 30
+    present = np.ones((n, 13), bool)
+    # the left elbow and wrist hidden a third of every cycle: significant, left > right
+    present[:, [JOINT_INDEX["l_elbow"], JOINT_INDEX["l_wrist"]]] = (phase >= 10)[:, None]
+    counts = present.sum(axis=1)
+    asym, p = occlusion_asymmetry_test(present, period, counts)
+    assert asym > 0 and p < ALPHA
+    lr = decide_left_right(present, 45.0, period, n_detected=counts)
+    assert lr.method == "occlusion" and not lr.swap  # right side nearer: as labelled
+    lr = decide_left_right(present, 315.0, period, n_detected=counts)
+    assert lr.method == "occlusion" and not lr.swap  # evidence wins over the prior
+    full = np.ones((n, 13), bool)
+    lr = decide_left_right(full, 315.0, period, n_detected=np.full(n, 13))
+    assert lr.method == "facing prior" and lr.swap  # camera behind: the prior flips it
+    lr = decide_left_right(full, 315.0, period, n_detected=np.full(n, 13), facing="away")
+    assert lr.method == "facing given" and not lr.swap
+    lr = decide_left_right(full, 0.0, period, n_detected=np.full(n, 13))
+    assert lr.method == "undetermined" and lr.confidence == 0.5
+    lr = decide_left_right(present[:, MIRROR], 45.0, period, n_detected=counts)
+    assert lr.method == "occlusion" and lr.swap  # mirrored labels are caught
+    # the same joints unlabelled while all 13 dots are there: no occlusion evidence
+    asym, p = occlusion_asymmetry_test(present, period, np.full(n, 13))
+    assert asym == 0 and p == 1.0
+    # symmetric random drops: not significant
+    present = rng.random((n, 13)) > 0.1
+    asym, p = occlusion_asymmetry_test(present, period, present.sum(axis=1))
+    assert p > ALPHA
+
+
+@pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
+@pytest.mark.parametrize("az", [30, 45, 60])
+def test_real_cmu_walk_labelled(az):
+    """CMU 16_58 (BVH, metres, 120 Hz taken every 4th frame: a 30 fps video): every
+    joint, left/right included, right in >= 98 % of (frame, joint) and the legs never
+    NaN while their dots are in the image."""
+    raw = gio.read_trajectory(CMU / "16_58.bvh")
+    tr = Trajectory.from_array(
+        np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
+    )
+    res, truth = _track(tr, az)
+    right, mirrored = _right(res, truth)
+    assert right >= 0.98 and mirrored < 0.01, (right, mirrored)
+    P = np.asarray(res.trajectory.positions)
+    assert np.isfinite(P[:, LEGS, 0]).mean() >= 0.98
+    assert np.isfinite(P[:, LEGS, 0]).any(axis=0).all()
