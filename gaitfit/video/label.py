@@ -152,34 +152,41 @@ def _fit_rhythm(D, M, tt, az, t3=None):
     z = zph @ np.exp(-4j * np.pi * np.outer(tt, fine))
     kb = int(np.argmax(np.abs(z)))
     fbest = fine[kb]
-    phi0 = np.angle(z[kb]) / (4 * np.pi)
-    # choose phi0 or phi0 + 1/2 by template cost
+    # choose phi0 or phi0 + 1/2 by template cost; and f, 2 f or f / 2 (a real walker's
+    # per-frame phases can make a harmonic win the periodogram), keeping f unless
+    # another costs at least 10 % less
     Tf = template2d(az, t3)
     sub = np.arange(0, len(tt), max(1, len(tt) // 40))
-    costs = []
-    for off in (0.0, 0.5):
-        kk = np.rint((phi0 + off + fbest * tt[sub]) % 1.0 * NPH).astype(int) % NPH
-        costs.append(_align(D[sub], M[sub], Tf[kk][:, None], 0.3)[0].sum())
-    phi0 = phi0 + (0.5 if costs[1] < costs[0] else 0.0)
-    return float(phi0), float(fbest), float(min(costs))
+    best = None
+    for fc in (fbest, 2.0 * fbest, 0.5 * fbest):
+        if fc > 1.0 / 8.0:
+            continue
+        ph0 = np.angle(zph @ np.exp(-4j * np.pi * tt * fc)) / (4 * np.pi)
+        for off in (0.0, 0.5):
+            kk = np.rint((ph0 + off + fc * tt[sub]) % 1.0 * NPH).astype(int) % NPH
+            c = float(_align(D[sub], M[sub], Tf[kk][:, None], 0.3)[0].sum())
+            if best is None or (c < best[0] if fc == best[2] else c < 0.9 * best[0]):
+                best = (c, ph0 + off, fc)
+    return float(best[1]), float(best[2]), float(best[0])
 
 
-def label_tracks(dets, ids, *, facing=None):
+def label_tracks(dets, ids, *, fps=None, facing=None):
     """Label tracklets as joints.  Returns ``(labels, confidence, azimuth, period)``.
 
     ``dets``/``ids``: per-frame detections (px) and tracklet ids from :func:`gaitfit.video.link.link`;
     ``labels`` maps tracklet id to joint index, ``confidence`` is ``(13,)`` in 0..1,
-    azimuth in degrees, period in frames (the frame rate plays no part).
+    azimuth in degrees, period in frames; ``fps`` and ``facing`` as in :func:`label`.
     """
-    lab = label(dets, ids, facing=facing)
+    lab = label(dets, ids, fps=fps, facing=facing)
     return lab.labels, lab.confidence, lab.azimuth, 1.0 / lab.f
 
 
-def label(dets, ids, *, facing: str | None = None) -> Labelling:
+def label(dets, ids, *, fps: float | None = None, facing: str | None = None) -> Labelling:
     """View, rhythm and tracklet labels (:class:`Labelling`), with the per-frame template
     model that :func:`label_detections` uses to label stray detections.
 
-    ``facing``: ``"toward"`` (the walker approaches the camera side) or ``"away"``;
+    ``fps``: the frame rate (Hz), so that the rhythm is read off runs of about a second
+    (default: runs of 30 frames).  ``facing``: ``"toward"`` (the walker approaches the camera side) or ``"away"``;
     given, it decides left/right in every oblique view; ``None``: occlusion decides
     when its asymmetry is significant, else the prior ``"toward"`` (as in the thesis's
     45 deg display) -- :func:`decide_left_right`.
@@ -213,13 +220,14 @@ def label(dets, ids, *, facing: str | None = None) -> Labelling:
     if t3 is not template3d():
         scale = ext / _extent(t3)
         az = _fit_view(D[good] / scale, M[good], t3)
-    # rhythm: all frames of a short video, else 5 runs of 30 consecutive frames spread
-    # over it (dense runs: no aliasing in the period search)
-    if n_frames <= 150:
+    # rhythm: all frames of a short video, else 5 runs of consecutive frames (30, or a
+    # second at ``fps``) spread over it (dense runs: no aliasing in the period search)
+    run = 30 if fps is None else max(30, int(round(fps)))  # frames: about a second
+    if n_frames <= 5 * run:
         tt = np.arange(n_frames)
     else:
-        starts = np.linspace(0, n_frames - 30, 5).astype(int)
-        tt = np.unique((starts[:, None] + np.arange(30)).ravel())
+        starts = np.linspace(0, n_frames - run, 5).astype(int)
+        tt = np.unique((starts[:, None] + np.arange(run)).ravel())
     D, M = _pad(dets, tt, lambda t: lengths[ids[t]] >= 3)
     good = M.sum(axis=1) >= 4
     if good.sum() < 3:

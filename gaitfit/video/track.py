@@ -120,7 +120,7 @@ def track_frames(
         )
     if facing not in (None, "toward", "away"):
         raise GaitfitError(f"facing must be 'toward' or 'away', got {facing!r}")
-    lab = label(dets, ids, facing=facing)
+    lab = label(dets, ids, fps=float(fps), facing=facing)
     per_det = label_detections(dets, ids, alts, lab)
     pos = np.full((n, 13, 2), np.nan)
     for t in range(n):

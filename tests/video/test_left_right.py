@@ -102,14 +102,14 @@ def test_occlusion_asymmetry_test():
 
 
 @pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
-@pytest.mark.parametrize("az", [30, 45, 60])
-def test_real_cmu_walk_labelled(az):
-    """CMU 16_58 (BVH, metres, 120 Hz taken every 4th frame: a 30 fps video): every
-    joint, left/right included, right in >= 98 % of (frame, joint) and the legs never
-    NaN while their dots are in the image."""
+@pytest.mark.parametrize("az,every", [(30, 4), (45, 4), (60, 4), (45, 1)])
+def test_real_cmu_walk_labelled(az, every):
+    """CMU 16_58 (BVH, metres, 120 Hz; every 4th frame: a 30 fps video): every joint,
+    left/right included, right in >= 98 % of (frame, joint) and the legs not NaN while
+    their dots are in the image (>= 98 % of frames)."""
     raw = gio.read_trajectory(CMU / "16_58.bvh")
     tr = Trajectory.from_array(
-        np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
+        np.asarray(raw.canonical().positions)[::every], fps=raw.fps / every, units=raw.units
     )
     res, truth = _track(tr, az)
     right, mirrored = _right(res, truth)
