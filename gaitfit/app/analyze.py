@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import math
 import tempfile
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..core.trajectory import Trajectory
-from ..errors import GaitfitError, GaitfitWarning
-from ..fitting.fitter import FitOptions, fit
+from ..errors import GaitfitError
+from ..fitting import FitOptions, fit
+from ..results import format_entry, result_json
 
 __all__ = [
     "VIDEO_SUFFIXES",
@@ -57,17 +57,10 @@ def analyze_trajectory(
     options: FitOptions | None = None,
     azimuth_hint: float | None = None,
 ) -> dict:
-    """Fit one trajectory and return its result JSON (with ``warnings``)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", GaitfitWarning)
-        res = fit(
-            traj, joints=joints, period_s=period_s, options=options, azimuth_hint=azimuth_hint
-        )
-    out = res.to_json(input_name)
-    if res.dim == 2:
-        out["fit"]["azimuth_deg"] = res.extra.get("azimuth_deg")
-        out["fit"]["elevation_deg"] = res.extra.get("elevation_deg")
-    return out
+    """Fit one trajectory and return its result JSON (:func:`gaitfit.results.result_json`,
+    with ``warnings``)."""
+    res = fit(traj, joints=joints, period_s=period_s, options=options, azimuth_hint=azimuth_hint)
+    return result_json(res, input_name)
 
 
 def analyze_path(path, *, period_s=None, joints=None, asf=None, options=None) -> dict:
@@ -106,15 +99,6 @@ def analyze_inputs(inputs, *, period_s=None, joints=None, asf=None, options=None
     return results
 
 
-def _fmt_entry(e, digits=3) -> str:
-    if e is None or e.get("value") is None:
-        return "null"
-    v, s = e["value"], e.get("stderr")
-    if s is None:
-        return f"{v:.{digits}f}"
-    return f"{v:.{digits}f} ± {s:.{digits}f}"
-
-
 def format_table(results: list[dict]) -> str:
     """Short human-readable table of result JSON objects."""
     lines = []
@@ -123,16 +107,16 @@ def format_table(results: list[dict]) -> str:
         if r.get("error"):
             lines.append(f"   error: {r['error']}")
             continue
-        lines.append(f"   center of moment Cm     {_fmt_entry(r['cm'])}")
-        lines.append(f"   torsion ratio (sh/hip)  {_fmt_entry(r['torsion_ratio'])}")
-        lines.append(f"   shoulder/hip size ratio {_fmt_entry(r['shoulder_hip_ratio'])}")
-        lines.append(f"   period (s)              {_fmt_entry(r['period_s'])}")
-        lines.append(f"   Cutting torsion (deg)   {_fmt_entry(r['cutting_torsion_deg'], 2)}")
+        lines.append(f"   center of moment Cm     {format_entry(r['cm'])}")
+        lines.append(f"   torsion ratio (sh/hip)  {format_entry(r['torsion_ratio'])}")
+        lines.append(f"   shoulder/hip size ratio {format_entry(r['shoulder_hip_ratio'])}")
+        lines.append(f"   period (s)              {format_entry(r['period_s'])}")
+        lines.append(f"   Cutting torsion (deg)   {format_entry(r['cutting_torsion_deg'], 2)}")
         for part in ("shoulder", "hip"):
             rot = r[f"{part}_rotation_deg"]
             lines.append(
-                f"   {part:8s} rotation (deg) x {_fmt_entry(rot['x'], 2)}  "
-                f"y {_fmt_entry(rot['y'], 2)}  z {_fmt_entry(rot['z'], 2)}"
+                f"   {part:8s} rotation (deg) x {format_entry(rot['x'], 2)}  "
+                f"y {format_entry(rot['y'], 2)}  z {format_entry(rot['z'], 2)}"
             )
         f = r["fit"]
         lines.append(
@@ -241,7 +225,7 @@ def format_roundtrip(res: dict) -> str:
     for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
         e = err[k]
         lines.append(
-            f"   {k:22s} {tru[k]:10.4f} {_fmt_entry(est[k], 4):>22s} "
+            f"   {k:22s} {tru[k]:10.4f} {format_entry(est[k], 4):>22s} "
             f"{('null' if e is None else f'{e:+.4f}'):>10s}"
         )
     for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
@@ -249,7 +233,7 @@ def format_roundtrip(res: dict) -> str:
             e = err[part][ax]
             lines.append(
                 f"   {part[:-4] + ' ' + ax:22s} {tru[part][ax]:10.3f} "
-                f"{_fmt_entry(est[part][ax], 3):>22s} {('null' if e is None else f'{e:+.3f}'):>10s}"
+                f"{format_entry(est[part][ax], 3):>22s} {('null' if e is None else f'{e:+.3f}'):>10s}"
             )
     for w in est.get("warnings", []):
         lines.append(f"   warning: {w}")

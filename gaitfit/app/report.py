@@ -18,7 +18,7 @@ import io as _io
 import warnings
 from pathlib import Path
 
-from ..errors import GaitfitError, GaitfitWarning
+from ..errors import GaitfitError
 from ..io.atomic import atomic_path
 
 __all__ = ["write_report", "report_html"]
@@ -177,21 +177,17 @@ def write_report(input_path, out_html, *, period_s=None, joints=None, asf=None) 
     loaded (or tracked) and fitted once, and the same fit feeds the plots.  Raises
     :class:`~gaitfit.errors.GaitfitError` on bad input, before anything is written.
     """
-    from ..fitting.fitter import fit
+    from ..fitting import fit
+    from ..results import result_json
     from .analyze import load_input
 
     out = Path(out_html)
     if out.exists() and out.is_dir():
         raise GaitfitError(f"{out} is a directory; give a file name such as report.html")
     traj = load_input(input_path, asf=asf)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", GaitfitWarning)
-        res = fit(traj, joints=joints, period_s=period_s)
+    res = fit(traj, joints=joints, period_s=period_s)
     # the result JSON exactly as analyze_trajectory builds it (one fit, shared with plots)
-    result = res.to_json(str(input_path))
-    if res.dim == 2:
-        result["fit"]["azimuth_deg"] = res.extra.get("azimuth_deg")
-        result["fit"]["elevation_deg"] = res.extra.get("elevation_deg")
+    result = result_json(res, str(input_path))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         page = report_html(result, _plots(traj, res, result))

@@ -1,0 +1,112 @@
+"""Typed diagnostics of a fit: what was left out and why an index is reported as null.
+
+:func:`gaitfit.fitting.fit` returns these (in :attr:`FitResult.diagnostics`, in the
+order they arose) instead of prose; :func:`gaitfit.results.warning_texts` writes the
+result JSON's ``warnings`` from them.  Each is a frozen dataclass of plain numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "Diagnostic",
+    "SteadyWindow",
+    "Thinned",
+    "CorrelatedResiduals",
+    "UnreliableHips",
+    "Unidentified",
+    "ReversedYaw",
+    "NotConverged",
+    "RotationBlind",
+    "HipPitchDegenerate",
+    "HipPitchUnidentified",
+]
+
+
+class Diagnostic:
+    """Base class of the diagnostics."""
+
+
+@dataclass(frozen=True)
+class SteadyWindow(Diagnostic):
+    """3D: only frames ``start``..``stop - 1`` of ``n_frames``, the longest stretch of
+    steady walking, were fitted (:func:`gaitfit.fitting.window.steady_window`)."""
+
+    start: int
+    stop: int
+    n_frames: int
+
+
+@dataclass(frozen=True)
+class Thinned(Diagnostic):
+    """A long recording: every ``stride``-th frame fitted and/or (``central`` not
+    ``None``) only the central ``central`` frames, spanning ``seconds``."""
+
+    stride: int
+    central: int | None = None
+    seconds: float | None = None
+
+
+@dataclass(frozen=True)
+class CorrelatedResiduals(Diagnostic):
+    """Residuals with lag-1 autocorrelation ``rho`` > 0.5: stderrs were inflated."""
+
+    rho: float
+
+
+@dataclass(frozen=True)
+class UnreliableHips(Diagnostic):
+    """The hip points are not joint centres (``separation`` torso lengths apart,
+    ``variation`` the SD/median of their distance): hip indices withheld."""
+
+    separation: float
+    variation: float
+
+
+@dataclass(frozen=True)
+class Unidentified(Diagnostic):
+    """``index`` (``"cm"``, ``"torsion_ratio"``, ``"shoulder_hip_ratio"``) not
+    identifiable (stderr ``stderr``): reported as null."""
+
+    index: str
+    stderr: float
+
+
+@dataclass(frozen=True)
+class ReversedYaw(Diagnostic):
+    """The fitted yaw of ``part`` (``"shoulders"`` or ``"hips"``) has the opposite
+    phase to the thesis's walk cycle (amplitudes are reported as magnitudes)."""
+
+    part: str
+
+
+@dataclass(frozen=True)
+class NotConverged(Diagnostic):
+    """The solver stopped at its step cap before converging."""
+
+
+@dataclass(frozen=True)
+class RotationBlind(Diagnostic):
+    """No fitted joint depends on ``part``'s (``"shoulder"``/``"hip"``) rotation about
+    ``axes`` (e.g. ``("y",)``): reported as null."""
+
+    part: str
+    axes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class HipPitchDegenerate(Diagnostic):
+    """The constant hip pitch is matched by a body tilt with a thigh flexion but for
+    second-order terms (variance inflation ``vif``), overwhelmed by a time-correlated
+    misfit (lag-1 ``rho``): reported as null."""
+
+    vif: float
+    rho: float
+
+
+@dataclass(frozen=True)
+class HipPitchUnidentified(Diagnostic):
+    """The hip pitch's stderr (deg) exceeds max(2 deg, its value): reported as null."""
+
+    stderr: float

@@ -1,0 +1,258 @@
+"""The forward model in fit coordinates: parameters -> per-frame ``z`` -> joints.
+
+The thesis's walker (:func:`gaitfit.model.body_joints`: torso circles about Cm, Table 2
+rotations, Table 3 limbs) placed in the data's frame:
+
+- 3D: ``x_world(t) = A @ R_heading(theta(t)) @ (L * (body_joints(phi(t)) + osc(phi)))
+  + P(t)``, ``A`` the detected up/lateral alignment times a fitted small tilt, heading
+  ``theta(t)`` and Cm path ``P(t)`` cubic B-splines in time, ``L`` the torso length in
+  data units, ``osc`` a small whole-body oscillation (bounce, sway, surge);
+- 2D: orthographic camera with unknown azimuth, elevation, scale ``L`` (px per torso)
+  and a B-spline image path; image y points down;
+- ``phi(t) = phase + t / period``.
+
+The parameters (``theta``, a dict: widths (log), rotation amplitudes (deg, signed),
+period (log), phase, limb Fourier coefficients (deg), segment lengths (log), head
+offset, scale (log), osc, tilt or camera angles, path and heading spline coefficients)
+act on the joints only through the per-frame vector ``z`` (:class:`~.problem.ZLayout`):
+:func:`frame_z` maps them, :func:`world3` / :func:`world2` give one frame's joints and
+their analytic ``d joints / d z``.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.params import WalkerParams
+from ..core.rotations import matmul3, matvec3, rot_y, rot_z, tilt
+from ..model.camera import view_basis
+from ..model.kinematics import ALL_JOINTS, local_joints_and_jacobian
+from .problem import Z2, Z3, FitData, ZLayout
+
+__all__ = [
+    "TWO_PI",
+    "walker_of",
+    "phase_terms",
+    "frame_z",
+    "dz_dphi",
+    "world3",
+    "world2",
+    "world_of",
+    "predict",
+]
+
+TWO_PI = 2.0 * np.pi
+_D2R = np.pi / 180.0
+Z = ZLayout
+
+
+def walker_of(theta) -> WalkerParams:
+    """The fitted walker (concrete values: numpy, no kernels to compile)."""
+    return WalkerParams(
+        shoulder_width=np.exp(theta["log_s"]),
+        hip_width=np.exp(theta["log_h"]),
+        shoulder_rotation_deg=theta["rot_s"],
+        hip_rotation_deg=theta["rot_h"],
+        step=1.2,
+        period_s=np.exp(theta["log_T"]),
+        phase=theta["phase"],
+        bounce=0.0,
+        limb_deg=theta["limb"],
+        segment_lengths=np.exp(theta["log_seg"]),
+        head_offset=theta["head"],
+        torso_length=np.exp(theta["log_L"]),
+    )
+
+
+def _osc(theta, phi):
+    """Whole-body oscillation (torso units, body axes): sway at f, surge/bounce at 2f."""
+    c = theta["osc"]  # (3, 4): rows x, y, z; cols cos f, sin f, cos 2f, sin 2f
+    basis = jnp.stack(
+        [
+            jnp.cos(TWO_PI * phi),
+            jnp.sin(TWO_PI * phi),
+            jnp.cos(2 * TWO_PI * phi),
+            jnp.sin(2 * TWO_PI * phi),
+        ],
+        -1,
+    )
+    return basis @ c.T
+
+
+def frame_z(theta, data: FitData, dim: int):
+    """(T, nz) per-frame quantities from the parameter PyTree (cheap, vectorised)."""
+    t = data.t
+    n = t.shape[0]
+    phi = theta["phase"] + t / jnp.exp(theta["log_T"])
+    sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
+    rs, rh = jnp.deg2rad(theta["rot_s"]), jnp.deg2rad(theta["rot_h"])
+    # time courses of model.rotation_angles (kept in step with it by tests/test_fit.py)
+    sh = jnp.stack([-rs[0] * sn, -rs[1] * cs, rs[2] * sn**2], -1)
+    hp = jnp.stack([rh[0] * sn, rh[1] * cs, rh[2] * jnp.ones_like(phi)], -1)
+    c = theta["limb"]
+    k_max = (c.shape[-1] - 1) // 2
+    ks = jnp.arange(1, k_max + 1)
+    ang = TWO_PI * phi[:, None] * ks[None, :]
+    basis = jnp.concatenate(
+        [jnp.ones((n, 1)), jnp.stack([jnp.cos(ang), jnp.sin(ang)], -1).reshape(n, -1)], -1
+    )
+    limb = jnp.deg2rad(basis @ c.reshape(16, -1).T)  # (T, 16) in (segment, axis) order
+
+    def rep(x):
+        x = jnp.atleast_1d(x)
+        return jnp.broadcast_to(x, (n, x.shape[0]))
+
+    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, OSC, SCALE, placement
+    cols = [
+        sh,
+        hp,
+        limb,
+        rep(jnp.exp(theta["log_s"])),
+        rep(jnp.exp(theta["log_h"])),
+        rep(jnp.exp(theta["log_seg"])),
+        rep(theta["head"]),
+        _osc(theta, phi),
+        rep(jnp.exp(theta["log_L"])),
+    ]
+    if dim == 3:  # HEADING, TILT, PATH
+        cols += [(data.B @ theta["heading"])[:, None], rep(theta["tilt"])]
+        cols += [data.B @ theta["path"]]
+    else:  # AZIMUTH, ELEVATION, PATH
+        cols += [rep(theta["az"]), rep(theta["el"]), data.B @ theta["path"]]
+    return jnp.concatenate(cols, -1)
+
+
+def phase_terms(theta, t):
+    """Gait phase and the phase-dependent bases used by :func:`frame_z`:
+    ``(phi, limb basis, its d/dphi, osc basis b4, its d/dphi)``."""
+    phi = theta["phase"] + t / jnp.exp(theta["log_T"])
+    k_max = (theta["limb"].shape[-1] - 1) // 2
+    ks = jnp.arange(1, k_max + 1)
+    ang = TWO_PI * phi[:, None] * ks[None, :]
+    n = t.shape[0]
+    basis = jnp.concatenate(
+        [jnp.ones((n, 1)), jnp.stack([jnp.cos(ang), jnp.sin(ang)], -1).reshape(n, -1)], -1
+    )
+    dbasis = jnp.concatenate(
+        [
+            jnp.zeros((n, 1)),
+            jnp.stack([-TWO_PI * ks * jnp.sin(ang), TWO_PI * ks * jnp.cos(ang)], -1).reshape(n, -1),
+        ],
+        -1,
+    )
+    w = TWO_PI * phi
+    b4 = jnp.stack([jnp.cos(w), jnp.sin(w), jnp.cos(2 * w), jnp.sin(2 * w)], -1)
+    db4 = TWO_PI * jnp.stack([-jnp.sin(w), jnp.cos(w), -2 * jnp.sin(2 * w), 2 * jnp.cos(2 * w)], -1)
+    return phi, basis, dbasis, b4, db4
+
+
+def dz_dphi(theta, data: FitData, nz: int):
+    """``d z / d phi`` (T, nz): torso angles, limb angles and the oscillation."""
+    t = data.t
+    phi, _, dbasis, _, db4 = phase_terms(theta, t)
+    sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
+    dsn, dcs = TWO_PI * cs, -TWO_PI * sn
+    rs, rh = theta["rot_s"], theta["rot_h"]
+    dz = jnp.zeros((t.shape[0], nz))
+    dz = dz.at[:, Z.SHOULDER].set(
+        _D2R * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, rs[2] * 2 * sn * dsn], -1)
+    )
+    dz = dz.at[:, Z.HIP.start : Z.HIP.start + 2].set(
+        _D2R * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1)
+    )
+    dz = dz.at[:, Z.LIMB].set(_D2R * (dbasis @ theta["limb"].reshape(16, -1).T))
+    return dz.at[:, Z.OSC].set(db4 @ theta["osc"].T)
+
+
+def world3(z, R_align, joints=ALL_JOINTS, cols=None):
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 40).
+
+    ``joints`` and ``cols`` (static; local z columns, default all 30) restrict the
+    output to those joints and to the columns ``cols + (30..39)``."""
+    X, Jl = local_joints_and_jacobian(z, joints, cols)
+    nj = len(joints)
+    osc, L = z[Z3.OSC], z[Z3.SCALE]
+    Xo = X + osc[None, :]
+    ax, az = z[Z3.TILT.start], z[Z3.TILT.start + 1]
+    M = matmul3(matmul3(R_align, tilt(ax, az)), rot_y(z[Z3.HEADING]))
+    W = jnp.sum(M[None] * (L * Xo)[:, None, :], -1)  # (13, 3) before path
+    # M @ Jl as three broadcast terms: XLA fuses them (a batched 3x3 dot does not)
+    Jw_local = (M[None, :, 0, None] * Jl[:, 0:1] + M[None, :, 1, None] * Jl[:, 1:2]) + M[
+        None, :, 2, None
+    ] * Jl[:, 2:3]
+    Jw_local = Jw_local * L  # (nj, 3, len(cols))
+    J_osc = jnp.broadcast_to((M * L)[None], (nj, 3, 3))
+    J_L = jnp.sum(M[None] * Xo[:, None, :], -1)[..., None]
+    w_head = matvec3(matmul3(R_align, tilt(ax, az)), jnp.array([0.0, 1.0, 0.0]))
+    w_ax = matvec3(matmul3(R_align, rot_z(az)), jnp.array([1.0, 0.0, 0.0]))
+    w_az = R_align[:, 2]
+    J_rot = jnp.stack([jnp.cross(w, W) for w in (w_head, w_ax, w_az)], -1)
+    J_path = jnp.broadcast_to(jnp.eye(3)[None], (nj, 3, 3))
+    J = jnp.concatenate([Jw_local, J_osc, J_L, J_rot, J_path], -1)
+    return W + z[Z3.PATH][None, :], J
+
+
+def world2(z, R_align, joints=ALL_JOINTS, cols=None):
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 38)
+    (``joints``, ``cols``: as :func:`world3`)."""
+    del R_align
+    X, Jl = local_joints_and_jacobian(z, joints, cols)
+    nj = len(joints)
+    osc, L = z[Z2.OSC], z[Z2.SCALE]
+    az, el = z[Z2.AZIMUTH], z[Z2.ELEVATION]
+    Xo = X + osc[None, :]
+    (_, right, up), (_, dr_az, du_az), (_, dr_el, du_el) = (
+        view_basis(az, el),
+        jax.jacfwd(lambda a: view_basis(a, el))(az),
+        jax.jacfwd(lambda e: view_basis(az, e))(el),
+    )
+    P = jnp.stack([right, -up])  # (2, 3)
+    U = L * jnp.sum(P[None] * Xo[:, None, :], -1)  # (13, 2)
+    J_local = jnp.einsum("ij,njk->nik", P, Jl) * L
+    J_osc = jnp.broadcast_to((P * L)[None], (nj, 2, 3))
+    J_L = jnp.sum(P[None] * Xo[:, None, :], -1)[..., None]
+    J_az = (L * jnp.stack([Xo @ dr_az, -(Xo @ du_az)], -1))[..., None]
+    J_el = (L * jnp.stack([Xo @ dr_el, -(Xo @ du_el)], -1))[..., None]
+    J_path = jnp.broadcast_to(jnp.eye(2)[None], (nj, 2, 2))
+    J = jnp.concatenate([J_local, J_osc, J_L, J_az, J_el, J_path], -1)
+    return U + z[Z2.PATH][None, :], J
+
+
+def world_of(dim: int):
+    """:func:`world3` or :func:`world2`."""
+    return world3 if dim == 3 else world2
+
+
+def _make_G(world):
+    """Vectorised frame model with a JVP from the analytic per-frame Jacobian.
+
+    optimistix materialises the Jacobian by vmapping this JVP over the parameter basis;
+    the per-frame Jacobian does not depend on the tangent, so it is computed once per
+    evaluation and each tangent costs one small contraction.
+    """
+
+    @jax.custom_jvp
+    def G(Z, R_align):
+        return jax.vmap(lambda z: world(z, R_align)[0])(Z)
+
+    @G.defjvp
+    def G_jvp(primals, tangents):
+        Z, R_align = primals
+        dZ, _ = tangents
+        y, Jz = jax.vmap(lambda z: world(z, R_align))(Z)
+        return y, jnp.einsum("tjdk,tk->tjd", Jz, dZ)
+
+    return G
+
+
+_G3 = _make_G(world3)
+_G2 = _make_G(world2)
+
+
+def predict(theta, data: FitData):
+    """Predicted joints (T, 13, D) in data units (differentiable: custom JVP)."""
+    dim = data.dim
+    G = _G3 if dim == 3 else _G2
+    return G(frame_z(theta, data, dim), data.R_align)

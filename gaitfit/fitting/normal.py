@@ -1,0 +1,187 @@
+"""The Gauss-Newton normal equations, folded through the per-frame vector ``z``.
+
+``J_t = Jz_t A_t``: frame ``t``'s residual rows depend on the parameters only through
+``z`` (:mod:`.forward`), so ``J^T J = sum_t A_t^T (Jz_t^T Jz_t) A_t``.  The rows of a
+frame are first folded into a small ``z``-space matrix, and every parameter moves one
+component of ``z`` through a time basis it shares with its group (:func:`param_groups`),
+so the sum over frames is one GEMM per pair of groups.  ~15x fewer operations than the
+dense Jacobian (:func:`gaitfit.fitting.reference.normal_equations_dense`, the tests'
+reference).  Only the observed joints and the ``z`` components that move them enter.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..model.kinematics import ALL_JOINTS
+from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
+from .objective import add_prior, weighted_residuals
+from .problem import Z3, FitData, Prior, ZLayout, joint_selection, z_layout
+
+__all__ = ["param_groups", "grouped_normal_matrix", "normal_equations"]
+
+_D2R = np.pi / 180.0
+Z = ZLayout
+
+
+def _range(s: slice) -> np.ndarray:
+    return np.arange(s.start, s.stop)
+
+
+def param_groups(theta, data: FitData, zlive=None):
+    """How the flat parameters enter the per-frame vector ``z``, grouped by time basis.
+
+    Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
+    kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
+    ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
+    heading coefficients the B-spline basis, the oscillation its 4 terms, phase and
+    ``log_T`` act on ``phi`` (basis ``1, -t/T``), and the remaining scalars each have
+    their own coefficient ``u`` (basis 1).  Returns ``(groups, pos)``: a list of
+    ``(z_index (n,), u (T, n) or None, basis (T, K))``, whose parameters are ordered
+    ``(i, k)`` group after group, and ``pos`` (P,), the position in that order of each
+    parameter in ``ravel_pytree`` order (sorted keys, each leaf raveled).
+
+    ``zlive`` (static, default all): the z components that move a fitted joint
+    (:func:`~.problem.joint_selection`); the returned ``z_index`` are positions in
+    ``zlive`` (``len(zlive)`` for ``phi``), and parameters of the other components,
+    whose data-only rows of ``J`` are zero, are left out of the groups and placed after
+    them in ``pos``.
+    """
+    dim = data.dim
+    lay = z_layout(dim)
+    nz = lay.SIZE
+    t = data.t
+    n = t.shape[0]
+    phi, basis, _, b4, _ = phase_terms(theta, t)
+    sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
+    B = data.B
+    nb, kl = B.shape[1], basis.shape[1]
+    one = jnp.ones(n)
+    sizes = {k: int(np.size(theta[k])) for k in theta}
+    offset, o = {}, 0
+    for k in sorted(theta):
+        offset[k] = o
+        o += sizes[k]
+    zlive = np.arange(nz) if zlive is None else np.asarray(zlive)
+    at = {int(zi): i for i, zi in enumerate(zlive)} | {nz: len(zlive)}
+    groups, order, dead = [], [], []  # ravel indices of the parameters, in group order
+
+    def add(z, u, bas, ravel_idx):
+        z = np.asarray(z)
+        idx = np.asarray(ravel_idx).reshape(len(z), -1)  # parameter (i, k): row i
+        m = np.array([int(zi) in at for zi in z])
+        dead.extend(int(i) for i in idx[~m].reshape(-1))
+        if m.any():
+            zl = np.array([at[int(zi)] for zi in z[m]])
+            groups.append((zl, None if u is None else u[:, np.flatnonzero(m)], bas))
+            order.extend(int(i) for i in idx[m].reshape(-1))
+
+    # limb (8, 2, kl): z = LIMB + (2 m + a), parameter (i, k) is already ravel order
+    add(_range(Z.LIMB), None, _D2R * basis, offset["limb"] + np.arange(16 * kl))
+    # path (nb, dim): parameter (i = axis c, k = knot) is ravel index k * dim + c
+    add(
+        _range(lay.PATH),
+        None,
+        B,
+        offset["path"] + np.arange(nb)[None, :] * dim + np.arange(dim)[:, None],
+    )
+    if dim == 3:
+        add([Z3.HEADING], None, B, offset["heading"] + np.arange(nb))
+    add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
+    add(
+        [nz],
+        None,
+        jnp.stack([one, -t / jnp.exp(theta["log_T"])], -1),
+        [offset["phase"], offset["log_T"]],
+    )
+    # scalars: (key, element) -> z, u(t)
+    sh, hp = Z.SHOULDER.start, Z.HIP.start
+    sc = [
+        ("rot_s", 0, sh, -_D2R * sn),
+        ("rot_s", 1, sh + 1, -_D2R * cs),
+        ("rot_s", 2, sh + 2, _D2R * sn**2),
+        ("rot_h", 0, hp, _D2R * sn),
+        ("rot_h", 1, hp + 1, _D2R * cs),
+        ("rot_h", 2, hp + 2, _D2R * one),
+        ("log_s", 0, Z.S, one * jnp.exp(theta["log_s"])),
+        ("log_h", 0, Z.H, one * jnp.exp(theta["log_h"])),
+    ]
+    sc += [("log_seg", i, Z.SEG.start + i, one * jnp.exp(theta["log_seg"][i])) for i in range(4)]
+    sc += [("head", 0, Z.HEAD.start, one), ("head", 1, Z.HEAD.start + 1, one)]
+    sc += [("log_L", 0, Z.SCALE, one * jnp.exp(theta["log_L"]))]
+    if dim == 3:
+        sc += [("tilt", 0, Z3.TILT.start, one), ("tilt", 1, Z3.TILT.start + 1, one)]
+    else:
+        sc += [("az", 0, lay.AZIMUTH, one), ("el", 0, lay.ELEVATION, one)]
+    add(
+        [z for _, _, z, _ in sc],
+        jnp.stack([u for *_, u in sc], -1),
+        one[:, None],
+        [offset[k] + i for k, i, _, _ in sc],
+    )
+    order = np.asarray(order + dead)
+    assert np.array_equal(np.sort(order), np.arange(o)), "parameter groups miss a leaf"
+    pos = np.empty(o, dtype=int)
+    pos[order] = np.arange(o)
+    return groups, pos
+
+
+def grouped_normal_matrix(groups, Mz, gz):
+    """``sum_t A_t^T Mz_t A_t`` and ``sum_t A_t^T gz_t`` in group order: one small GEMM
+    over frames per pair of groups (``P^2 T`` multiply-adds in all)."""
+    T = Mz.shape[0]
+    us = [jnp.ones((T, len(z))) if u is None else u for z, u, _ in groups]
+    rows, gs = [], []
+    for a, (za, _, ba) in enumerate(groups):
+        row = []
+        for b, (zb, _, bb) in enumerate(groups):
+            if b < a:
+                row.append(None)
+                continue
+            Mab = Mz[:, za][:, :, zb] * us[a][:, :, None] * us[b][:, None, :]
+            Bab = (ba[:, :, None] * bb[:, None, :]).reshape(T, -1)
+            na, nb_, ka, kb = len(za), len(zb), ba.shape[1], bb.shape[1]
+            blk = (Mab.reshape(T, -1).T @ Bab).reshape(na, nb_, ka, kb)
+            row.append(blk.transpose(0, 2, 1, 3).reshape(na * ka, nb_ * kb))
+        rows.append(row)
+        gs.append(jnp.einsum("ti,tk->ik", gz[:, za] * us[a], ba).reshape(-1))
+    n = len(groups)
+    full = [[rows[a][b] if b >= a else rows[b][a].T for b in range(n)] for a in range(n)]
+    return jnp.block(full), jnp.concatenate(gs)
+
+
+def normal_equations(theta, data: FitData, prior: Prior, delta):
+    """Residuals and the Gauss-Newton normal equations at ``theta``.
+
+    Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals (flat, all 13
+    joints), the total cost (data + priors), the gradient ``J^T r``, the Gauss-Newton
+    matrix ``J^T J`` and its data-only part (for the covariance), all in ``ravel_pytree``
+    order of ``theta``.
+    """
+    dim = data.dim
+    world = world_of(dim)
+    joints, cols, zlive = joint_selection(data)
+    Zf = frame_z(theta, data, dim)
+    # (T, nj, D), (T, nj, D, nl): only the fitted joints and the z columns that move them
+    y, Jz = jax.vmap(lambda z: world(z, data.R_align, joints, cols))(Zf)
+    n, nz = Zf.shape
+    ji = np.asarray(joints)
+    r, row = weighted_residuals(y, data.obs[:, ji], data.w[:, ji], data.unit, delta)
+    Jz = Jz.reshape(n, -1, len(zlive))
+    J_phi = jnp.einsum("trk,tk->tr", Jz, dz_dphi(theta, data, nz)[:, zlive])
+    Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row.reshape(n, -1, 1)  # (T, R, nl+1)
+    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
+    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    groups, pos = param_groups(theta, data, zlive)
+    Hg, gg = grouped_normal_matrix(groups, Mz, gz)
+    n_dead = pos.size - gg.shape[0]  # parameters that move no fitted joint: zero rows
+    Hg, gg = jnp.pad(Hg, ((0, n_dead), (0, n_dead))), jnp.pad(gg, (0, n_dead))
+    H_data, g = Hg[pos][:, pos], gg[pos]
+    if len(joints) < len(ALL_JOINTS):  # the other joints have no data: zero residuals
+        r = jnp.zeros(data.obs.shape, r.dtype).at[:, ji].set(r.reshape(y.shape))
+        r = r.reshape(-1)
+    H, g, pr = add_prior(theta, prior, H_data, g)
+    cost = jnp.sum(r**2) + jnp.sum(pr**2)
+    return r, cost, g, H, H_data

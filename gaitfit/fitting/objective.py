@@ -1,0 +1,165 @@
+"""The objective: weighted data residuals, the pseudo-Huber loss and the weak priors.
+
+Data residuals are ``(predicted - observed) * weight / unit`` (torso units), the robust
+stage transforms each with a pseudo-Huber loss of scale ``delta``
+(``r' ** 2 = 2 delta^2 (sqrt(1 + (r/delta)^2) - 1)``), and the priors add one residual
+``c * (param - mean)`` per limb/segment/head/osc/tilt/width parameter.
+:func:`residuals` is the whole residual vector (what optimistix minimises);
+the LM uses the folded normal equations (:mod:`.normal`) with :func:`weighted_residuals`
+and :func:`add_prior`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from .forward import predict
+from .problem import FitData, Prior
+
+__all__ = [
+    "PRIOR_SD",
+    "make_prior",
+    "prior_residuals",
+    "pseudo_huber",
+    "pseudo_huber_and_slope",
+    "unrobust",
+    "data_residuals",
+    "residuals",
+    "weighted_residuals",
+    "add_prior",
+]
+
+#: prior standard deviations (parameter units; scaled by ``prior.w``), shared by
+#: :func:`prior_residuals` and :func:`add_prior`.  ``tilt``: sd 3 rad, a regulariser
+#: only: the up is aligned with the nearest coordinate axis, so data in an arbitrary
+#: orientation need tilts of up to 55 deg, and the former 0.5 rad (which scales with the
+#: data, as every prior here) pulled them and, through the near-degenerate hip pitch
+#: (:func:`gaitfit.fitting.uncertainty.hip_pitch_check`), biased the hip pitch of rotated
+#: synthetic walkers by 2-6 stderr.
+PRIOR_SD = {
+    "limb": 30.0,
+    "log_seg": 0.3,
+    "head": 0.3,
+    "osc": 0.3,
+    "tilt": 3.0,
+    "log_s": 0.5,
+    "log_h": 0.5,
+}
+
+
+def make_prior(theta, weight: float, n_data: int) -> Prior:
+    """The priors centred on the start ``theta`` (Table 3 limbs, measured proportions),
+    weight ``weight * sqrt(n_data / 1000)`` so they stay weak as the data grow."""
+    limb_scale = np.ones_like(np.asarray(theta["limb"]))
+    limb_scale[..., 3:] = 3.0  # higher harmonics held closer to Table 3
+    return Prior(
+        w=np.asarray(weight * math.sqrt(max(n_data, 1) / 1000.0)),
+        limb=np.asarray(theta["limb"], dtype=float),
+        limb_scale=np.asarray(limb_scale, dtype=float),
+        log_seg=np.asarray(theta["log_seg"], dtype=float),
+        head=np.asarray(theta["head"], dtype=float),
+        # the measured widths (or the defaults where a pair is never seen): holds the
+        # widths where no fitted joint pins them (legs only: s moves the joints only
+        # through Cm's height, which the path absorbs; the LM drifted along that valley
+        # for 200 steps); the data outweigh it wherever the shoulders and hips are seen
+        log_s=np.asarray(theta["log_s"], dtype=float),
+        log_h=np.asarray(theta["log_h"], dtype=float),
+    )
+
+
+def prior_residuals(theta, prior: Prior):
+    """The prior residuals (flat)."""
+    w, sd = prior.w, PRIOR_SD
+    r_limb = (theta["limb"] - prior.limb) / sd["limb"] * prior.limb_scale
+    r_seg = (theta["log_seg"] - prior.log_seg) / sd["log_seg"]
+    r_head = (theta["head"] - prior.head) / sd["head"]
+    r_osc = theta["osc"].reshape(-1) / sd["osc"]
+    r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
+    r_wid = jnp.stack(
+        [
+            (theta["log_s"] - prior.log_s) / sd["log_s"],
+            (theta["log_h"] - prior.log_h) / sd["log_h"],
+        ]
+    )
+    return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid])
+
+
+def pseudo_huber(r, delta):
+    """The residual whose square is ``2 delta^2 (sqrt(1 + (r/delta)^2) - 1)``."""
+    a = r / delta
+    return jnp.sign(r) * delta * jnp.sqrt(2.0 * (jnp.sqrt(1.0 + a * a) - 1.0) + 1e-300)
+
+
+def pseudo_huber_and_slope(r, delta):
+    """:func:`pseudo_huber` and its derivative ``d r' / d r`` (1 at ``r = 0``)."""
+    a = r / delta
+    q = jnp.sqrt(1.0 + a * a)
+    v = jnp.sqrt(2.0 * (q - 1.0) + 1e-300)
+    rr = jnp.sign(r) * delta * v
+    # d rr / d r = a / (q v) * sign(r) ... = 1 / (q * sqrt(2 (q-1)) / |a|); -> 1 at r = 0
+    slope = jnp.where(jnp.abs(a) < 1e-6, 1.0, jnp.abs(a) / (q * jnp.maximum(v, 1e-300)))
+    return rr, slope
+
+
+def unrobust(rr: np.ndarray, delta: float) -> np.ndarray:
+    """Invert the pseudo-Huber residual transform: plain residuals from robust ones."""
+    q = 1.0 + rr**2 / (2.0 * delta**2)
+    return np.sign(rr) * delta * np.sqrt(np.maximum(q**2 - 1.0, 0.0))
+
+
+def data_residuals(theta, data: FitData):
+    """Plain weighted data residuals (flat, torso units)."""
+    pred = predict(theta, data)
+    r = (pred - data.obs) * data.w[..., None] / data.unit
+    return r.reshape(-1)
+
+
+def residuals(theta, args):
+    """The whole residual vector: (robust when ``delta > 0``) data, then priors.
+    ``args = (data, prior, delta)`` (optimistix's ``fn(y, args)``)."""
+    data, prior, delta = args
+    r = data_residuals(theta, data)
+    r = jnp.where(delta > 0, pseudo_huber(r, jnp.maximum(delta, 1e-12)), r)
+    return jnp.concatenate([r, prior_residuals(theta, prior)])
+
+
+def weighted_residuals(y, obs, w, unit, delta):
+    """Weighted data residuals of predictions ``y`` (flat; pseudo-Huber transformed when
+    ``delta > 0``) and the factor (shape of ``y``) that turns ``d y`` into
+    ``d residual`` row by row."""
+    wt = (w / unit)[..., None]
+    r = ((y - obs) * wt).reshape(-1)
+    rr, slope = pseudo_huber_and_slope(r, jnp.maximum(delta, 1e-12))
+    robust = delta > 0
+    row = jnp.broadcast_to(wt, y.shape)
+    row = jnp.where(robust, row * slope.reshape(y.shape), row)
+    return jnp.where(robust, rr, r), row
+
+
+def add_prior(theta, prior: Prior, H, g):
+    """Add the weak priors' Gauss-Newton terms.  Each prior residual of
+    :func:`prior_residuals` is ``c * (param - mean)`` for one parameter (and each
+    parameter has at most one), so ``Jp`` is the diagonal ``c``: written down per leaf
+    in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
+    w, sd = prior.w, PRIOR_SD
+    coef = {"limb": w * prior.limb_scale / sd["limb"]}
+    for k in ("log_seg", "head", "osc", "tilt", "log_s", "log_h"):
+        if k in theta:
+            coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
+    mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}
+    c_all, r_all = [], []
+    for k in sorted(theta):
+        v = jnp.reshape(theta[k], -1)
+        if coef.get(k) is None:
+            c_all.append(jnp.zeros_like(v))
+            r_all.append(jnp.zeros_like(v))
+        else:
+            c = jnp.reshape(coef[k], -1)
+            m = jnp.reshape(mean[k], -1) if k in mean else 0.0
+            c_all.append(c)
+            r_all.append(c * (v - m))
+    c, pr = jnp.concatenate(c_all), jnp.concatenate(r_all)
+    return H + jnp.diag(c * c), g + c * pr, pr

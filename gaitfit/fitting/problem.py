@@ -1,0 +1,221 @@
+"""The fit's problem definition: options, the data and prior containers, the ``z`` layout.
+
+The parameters act on the joints only through a per-frame vector ``z`` (:data:`Z3` for 3D
+data, :data:`Z2` for 2D images); its components are named here once and used by every
+module instead of bare indices.  The data a solver sees is one :class:`FitData`, the weak
+priors one :class:`Prior` (both ``equinox.Module``s: arrays are leaves, the fitted joint
+set is static).  The parameter PyTree ``theta`` stays a ``dict`` whose flat order
+(``ravel_pytree``: sorted keys, each leaf raveled) is the order of ``J``, ``H`` and the
+covariance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import equinox as eqx
+import jax
+import numpy as np
+
+from ..core.params import WalkerParams
+from ..model.kinematics import ALL_JOINTS, NZ_LOCAL, live_columns
+from .diagnostics import Diagnostic
+
+__all__ = [
+    "FitOptions",
+    "FitResult",
+    "FitData",
+    "Prior",
+    "Joints",
+    "ZLayout",
+    "Z3",
+    "Z2",
+    "z_layout",
+    "observed_joints",
+    "joint_selection",
+]
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """Fitting options (static).
+
+    Attributes:
+        robust: refit with a pseudo-Huber loss (scale 3 x the robust residual SD).
+        max_steps: Levenberg-Marquardt iteration cap per stage.
+        solver: ``"lm"`` (:func:`gaitfit.fitting.lm`) or ``"optimistix"`` (optimistix's
+            Levenberg-Marquardt on the same residual: the cross-check).
+        knot_cycles: B-spline knot spacing of the path and heading, in gait cycles.
+        max_knot_intervals: cap on the number of spline intervals (long recordings).
+            A 3D walker whose heading turns more than 10 deg per cycle gets knots every
+            cycle (at most) and twice the cap (:func:`gaitfit.fitting.start.knot_intervals`).
+        prior_weight: strength of the weak priors on limb/segment parameters.
+        n_harmonics: limb Fourier harmonics fitted (<= 3).
+        rtol, atol: the LM's relative step and relative cost-decrease tolerances.
+    """
+
+    robust: bool = True
+    max_steps: int = 200
+    solver: str = "lm"
+    knot_cycles: float = 2.0
+    max_knot_intervals: int = 5
+    prior_weight: float = 0.05
+    n_harmonics: int = 3
+    rtol: float = 1e-8
+    atol: float = 1e-8
+
+
+@dataclass
+class FitResult:
+    """Result of :func:`gaitfit.fitting.fit`.
+
+    ``params`` is the fitted :class:`WalkerParams` (torso units); ``indices`` maps names to
+    ``{"value": float|None, "stderr": float|None}``; rotations are nested per axis.
+    ``diagnostics`` are typed flags (:mod:`gaitfit.fitting.diagnostics`): what was left
+    out of the fit and why an index is null; :func:`gaitfit.results.warning_texts` turns
+    them into the result JSON's ``warnings`` and :func:`gaitfit.results.result_json`
+    gives the whole result JSON.  ``extra``: ``autocorr`` (lag-1 r of the residuals),
+    ``sigma_torso``, ``scale``, ``start`` (index of the chosen start),
+    ``log_shoulder_hip_ratio`` (its stderr), ``window`` (3D: fitted frames),
+    ``azimuth_deg`` / ``elevation_deg`` (2D).
+    """
+
+    params: WalkerParams
+    indices: dict
+    covariance: np.ndarray
+    rms_residual: float
+    units: str
+    frames: int
+    iterations: int
+    converged: bool
+    diagnostics: tuple[Diagnostic, ...] = ()
+    dim: int = 3
+    extra: dict = field(default_factory=dict)
+    predicted: np.ndarray | None = None
+
+
+class ZLayout:
+    """Named components of the per-frame vector ``z`` (static; shared by 2D and 3D).
+
+    ``z`` holds, per frame: the shoulder and hip (roll, yaw, pitch) angles in rad, the 16
+    limb angles (8 segments x (x, z)) in rad, the widths ``s`` and ``h``, the 4 segment
+    lengths and the head offset (torso units): the :data:`NZ_LOCAL` local components of
+    :func:`gaitfit.model.kinematics.local_joints_and_jacobian`; then the whole-body
+    oscillation (torso units) and the scale ``L`` (data units per torso), then the
+    placement in the data (:data:`Z3`, :data:`Z2`).
+    """
+
+    SHOULDER = slice(0, 3)
+    HIP = slice(3, 6)
+    LIMB = slice(6, 22)
+    S = 22
+    H = 23
+    SEG = slice(24, 28)
+    HEAD = slice(28, 30)
+    LOCAL = NZ_LOCAL
+    OSC = slice(30, 33)
+    SCALE = 33
+    #: the path's components (data units), after the placement angles
+    PATH: slice
+    SIZE: int
+    DIM: int
+
+
+class Z3(ZLayout):
+    """3D placement: heading (rad), tilt (2, rad), Cm path (3, data units)."""
+
+    HEADING = 34
+    TILT = slice(35, 37)
+    PATH = slice(37, 40)
+    SIZE = 40
+    DIM = 3
+
+
+class Z2(ZLayout):
+    """2D image placement: azimuth and elevation (deg), image path (2, px)."""
+
+    AZIMUTH = 34
+    ELEVATION = 35
+    PATH = slice(36, 38)
+    SIZE = 38
+    DIM = 2
+
+
+assert ZLayout.OSC.start == NZ_LOCAL
+
+
+def z_layout(dim: int) -> type[ZLayout]:
+    """:class:`Z3` or :class:`Z2` for data of dimension ``dim``."""
+    return Z3 if dim == 3 else Z2
+
+
+@dataclass(frozen=True)
+class Joints:
+    """A static set of joint indices (a pytree without leaves: it is part of the
+    compiled function's key, so the kinematics are traced for these joints only)."""
+
+    idx: tuple[int, ...]
+
+    def __iter__(self):
+        return iter(self.idx)
+
+    def __len__(self):
+        return len(self.idx)
+
+
+jax.tree_util.register_static(Joints)
+
+
+class FitData(eqx.Module):
+    """The data of one fit (frames ``T``, joints 13, dimension ``D``).
+
+    Attributes:
+        obs: (T, 13, D) observations in data units (missing -> 0 with weight 0).
+        w: (T, 13) weights (1 observed, 0 missing or padding).
+        t: (T,) times in s from the first frame.
+        B: (T, K) cubic B-spline basis of the path and heading.
+        unit: the length unit (data units per torso at the start): residuals are
+            divided by it.
+        R_align: (3, 3) columns: body x, y, z in data axes (identity for 2D).
+        joints: the fitted joints (static, :func:`observed_joints`), or ``None`` = all.
+    """
+
+    obs: np.ndarray
+    w: np.ndarray
+    t: np.ndarray
+    B: np.ndarray
+    unit: np.ndarray
+    R_align: np.ndarray
+    joints: Joints | None = eqx.field(static=True, default=None)
+
+    @property
+    def dim(self) -> int:
+        return self.obs.shape[-1]
+
+
+class Prior(eqx.Module):
+    """The weak priors (:func:`gaitfit.fitting.objective.make_prior`): their weight
+    ``w`` and the means of the limb coefficients, segment lengths, head offset and
+    widths (parameter units); ``limb_scale`` holds the higher harmonics closer."""
+
+    w: np.ndarray
+    limb: np.ndarray
+    limb_scale: np.ndarray
+    log_seg: np.ndarray
+    head: np.ndarray
+    log_s: np.ndarray
+    log_h: np.ndarray
+
+
+def observed_joints(w) -> Joints:
+    """The joints with data in any frame (static): the normal equations compute only
+    their kinematics, and only the parameters that move them enter the GEMMs."""
+    return Joints(tuple(int(j) for j in np.flatnonzero(np.asarray(w).sum(0) > 0)))
+
+
+def joint_selection(data: FitData):
+    """Static ``(joints, cols, zlive)``: the fitted joints (``data.joints``, else all),
+    the local z columns that move them and the z components that do."""
+    joints = tuple(data.joints) if data.joints is not None else ALL_JOINTS
+    cols = live_columns(joints)
+    return joints, cols, np.asarray(cols + tuple(range(NZ_LOCAL, z_layout(data.dim).SIZE)))

@@ -1,0 +1,252 @@
+"""The solvers: a small Levenberg-Marquardt on the folded normal equations, optimistix's
+Levenberg-Marquardt as the cross-check, and the two-stage (least squares, then
+pseudo-Huber) run of one start.
+
+:func:`lm` (Nielsen's damping update, Cholesky solves of
+``(J^T J + lambda diag(J^T J)) step = -J^T r``) keeps its state in a typed
+:class:`LMState` and reports an ``optimistix.RESULTS`` item, as :func:`solve_optimistix`
+does.  Kept over a custom optimistix solver by measurement (``benchmarks/README.md``,
+"Solver question"): the structured normal equations make a step ~8x cheaper than
+optimistix's dense-QR LM and Nielsen's update takes fewer steps.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import lineax as lx
+import numpy as np
+import optimistix as optx
+from jax.flatten_util import ravel_pytree
+
+from .normal import normal_equations
+from .objective import residuals, unrobust
+from .problem import FitData, FitOptions, Prior
+
+__all__ = [
+    "LAMBDA0",
+    "RESULTS",
+    "LMState",
+    "Solution",
+    "lm_init",
+    "lm_step",
+    "lm",
+    "solve_optimistix",
+    "solve",
+    "solve_robust",
+    "result_of",
+    "Run",
+]
+
+RESULTS = optx.RESULTS
+
+#: initial damping (relative to diag(J^T J)), read when :func:`lm` is traced.  1e-3 held
+#: the near-degenerate directions (variance inflation ~1e4, e.g. hip pitch vs tilt) back
+#: by ~10x per step, so the last few steps converged linearly; 1e-4 measured: batch
+#: trials 6.7 -> 5.1 steps, synthetic 3D/2D fits 1-3 fewer, the nine real files the same
+#: total (``scripts/solver_steps.py``), the same optima (indices agree to 1e-7).
+LAMBDA0 = 1e-4
+
+
+class LMState(NamedTuple):
+    """Levenberg-Marquardt state at the accepted point ``x`` (flat parameters).
+
+    ``r``: its data residuals; ``g``, ``H``, ``H_data``: gradient, Gauss-Newton matrix
+    and its data-only part; ``cost``: total cost; ``lam``, ``nu``: Nielsen's damping and
+    its growth factor; ``step``: iterations done (the first evaluates ``x0``); ``done``:
+    a stopping rule fired."""
+
+    x: jax.Array
+    r: jax.Array
+    g: jax.Array
+    H: jax.Array
+    H_data: jax.Array
+    cost: jax.Array
+    lam: jax.Array
+    nu: jax.Array
+    step: jax.Array
+    done: jax.Array
+
+
+class Solution(NamedTuple):
+    """A solver's answer: ``theta`` (PyTree), ``steps``, ``result`` (an
+    ``optimistix.RESULTS`` item), the data residuals at ``theta`` (robust ones when
+    ``delta > 0``, :func:`~.objective.unrobust`) and the data-only ``J^T J``."""
+
+    theta: dict
+    steps: jax.Array
+    result: RESULTS
+    residuals: jax.Array
+    H_data: jax.Array
+
+    @property
+    def converged(self):
+        return self.result == RESULTS.successful
+
+
+def lm_init(x0, n_data: int) -> LMState:
+    """The state before the first (zero) step at ``x0``."""
+    p = x0.shape[0]
+    zeros_pp = jnp.zeros((p, p), x0.dtype)
+    return LMState(
+        x=x0,
+        r=jnp.zeros(n_data, x0.dtype),
+        g=jnp.zeros(p, x0.dtype),
+        H=zeros_pp,
+        H_data=zeros_pp,
+        cost=jnp.asarray(jnp.inf, x0.dtype),
+        lam=jnp.asarray(LAMBDA0, x0.dtype),
+        nu=jnp.asarray(2.0, x0.dtype),
+        step=jnp.asarray(0),
+        done=jnp.asarray(False),
+    )
+
+
+def lm_step(s: LMState, ne, rtol, atol) -> LMState:
+    """One Levenberg-Marquardt iteration (Nielsen's damping update) on the state ``s``;
+    ``ne(x)`` returns :func:`~.normal.normal_equations` at the flat point ``x``.
+
+    Stops (``done``) on a relative step below ``rtol``, a relative cost decrease below
+    ``atol``, or a damping above 1e16 (no descent left at working precision)."""
+    d = jnp.maximum(jnp.diag(s.H), 1e-12 * jnp.max(jnp.diag(s.H)) + 1e-300)
+    L = jnp.linalg.cholesky(s.H + s.lam * jnp.diag(d))
+    step = -jax.scipy.linalg.cho_solve((L, True), s.g)
+    step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
+    x_new = s.x + step
+    r_new, cost_new, g_new, H_new, Hd_new = ne(x_new)
+    pred = -(2.0 * step @ s.g + step @ (s.H @ step))
+    rho = (s.cost - cost_new) / jnp.maximum(pred, 1e-300)
+    ok = jnp.isfinite(cost_new) & (cost_new < s.cost)
+    lam_new = jnp.where(
+        ok, s.lam * jnp.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), s.lam * s.nu
+    )
+    nu_new = jnp.where(ok, 2.0, 2.0 * s.nu)
+    small_step = jnp.linalg.norm(step) <= rtol * (jnp.linalg.norm(s.x) + rtol)
+    small_gain = ok & ((s.cost - cost_new) <= atol * jnp.maximum(s.cost, 1e-300))
+    done = (s.step > 0) & (small_step | small_gain | (lam_new > 1e16))
+    lam_new = jnp.where(s.step == 0, s.lam, lam_new)
+
+    def pick(a, b):
+        return jnp.where(ok, a, b)
+
+    return LMState(
+        x=pick(x_new, s.x),
+        r=pick(r_new, s.r),
+        g=pick(g_new, s.g),
+        H=pick(H_new, s.H),
+        H_data=pick(Hd_new, s.H_data),
+        cost=pick(cost_new, s.cost),
+        lam=lam_new,
+        nu=nu_new,
+        step=s.step + 1,
+        done=done,
+    )
+
+
+def result_of(done) -> RESULTS:
+    """``RESULTS.successful`` where a stopping rule fired, else max steps reached."""
+    return RESULTS.where(done, RESULTS.successful, RESULTS.nonlinear_max_steps_reached)
+
+
+@jax.jit
+def lm(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol) -> Solution:
+    """Levenberg-Marquardt from ``theta0`` on :func:`~.normal.normal_equations`.
+
+    Every trial point is evaluated with its normal equations (one traced evaluation in
+    the loop body keeps the compile short; a rejected step wastes one Jacobian).  The
+    first iteration evaluates ``theta0`` itself (a zero step).  Numbers go in as arrays
+    (``delta``: pseudo-Huber scale, 0 = least squares).
+    """
+    x0, unravel = ravel_pytree(theta0)
+
+    def ne(x):
+        return normal_equations(unravel(x), data, prior, delta)
+
+    def cond(s):
+        return (s.step < max_steps) & (~s.done)
+
+    s = jax.lax.while_loop(cond, lambda s: lm_step(s, ne, rtol, atol), lm_init(x0, data.obs.size))
+    return Solution(unravel(s.x), s.step - 1, result_of(s.done), s.r, s.H_data)
+
+
+@eqx.filter_jit
+def solve_optimistix(theta0, data, prior, delta, max_steps, rtol, atol) -> Solution:
+    """The same problem through optimistix's Levenberg-Marquardt (dense QR) on
+    :func:`~.objective.residuals`: the cross-check (``FitOptions(solver="optimistix")``)
+    and the benchmark's comparison.  ``max_steps``, ``rtol``, ``atol`` are static."""
+    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=lx.QR())
+    sol = optx.least_squares(
+        residuals,
+        solver,
+        theta0,
+        args=(data, prior, delta),
+        max_steps=max_steps,
+        throw=False,
+    )
+    th = sol.value
+    r, _, _, _, Hd = normal_equations(th, data, prior, jnp.asarray(0.0))
+    return Solution(th, sol.stats["num_steps"], sol.result, r, Hd)
+
+
+def solve(theta0, data, prior, delta, opts: FitOptions) -> Solution:
+    """One solve with ``opts.solver`` (``"lm"`` or ``"optimistix"``)."""
+    if opts.solver == "optimistix":  # optimistix needs a static step cap
+        return solve_optimistix(
+            theta0, data, prior, delta, int(opts.max_steps), float(opts.rtol), float(opts.atol)
+        )
+    if opts.solver != "lm":
+        raise ValueError(f"unknown solver {opts.solver!r}; use 'lm' or 'optimistix'")
+    # numbers go in as arrays: Python scalars would be static and recompile per value
+    return lm(
+        theta0,
+        data,
+        prior,
+        delta,
+        np.asarray(opts.max_steps),
+        np.asarray(opts.rtol, dtype=float),
+        np.asarray(opts.atol, dtype=float),
+    )
+
+
+class Run(NamedTuple):
+    """A finished start (numpy): ``theta``, total ``steps``, ``converged``, the plain
+    data residuals and the data-only ``J^T J``."""
+
+    theta: dict
+    steps: int
+    converged: bool
+    residuals: np.ndarray
+    H_data: np.ndarray
+
+    @property
+    def cost(self) -> float:
+        return float(self.residuals @ self.residuals)
+
+
+def solve_robust(theta0, data: FitData, prior: Prior, opts: FitOptions, robust: bool) -> Run:
+    """A least-squares fit, then (``robust``, and only where a residual lies beyond 6
+    robust SDs) a pseudo-Huber refit at 3 x the robust residual SD (floor 0.01 torso).
+
+    The residuals returned are plain ones (the robust transform undone)."""
+    sol = solve(theta0, data, prior, jnp.asarray(0.0), opts)
+    steps_total = int(sol.steps)
+    r = sol.residuals
+    if robust:
+        rr = np.asarray(r)
+        wmask = np.repeat(np.asarray(data.w).reshape(-1), data.obs.shape[-1]) > 0
+        rv = rr[wmask]
+        sig = 1.4826 * np.median(np.abs(rv - np.median(rv))) if rv.size else 0.0
+        # the robust refit only runs when there are outliers (residuals beyond 6 SD);
+        # its scale has a floor of 0.01 torso (~5 mm) so clean data keep the L2 optimum
+        sig = max(sig, 0.01 / 3.0)
+        if rv.size and np.max(np.abs(rv)) > 6.0 * sig:
+            delta = 3.0 * sig
+            sol = solve(sol.theta, data, prior, jnp.asarray(delta), opts)
+            steps_total += int(sol.steps)
+            r = sol.residuals
+            if opts.solver == "lm":
+                r = unrobust(np.asarray(r), delta)
+    return Run(sol.theta, steps_total, bool(sol.converged), np.asarray(r), np.asarray(sol.H_data))

@@ -1,0 +1,303 @@
+"""Covariance, the indices with their standard errors, and identifiability as typed flags.
+
+``cov = s^2 (J^T J)^-1`` from the *data* rows only (the weak priors that steady the limb
+parameters are left out, so they never make an index look identified), ``s^2`` the
+residual variance inflated by the residuals' lag-1 autocorrelation (model misfit on real
+data is correlated in time); standard errors of Cm (Formula 1), the torsion ratio and
+the shoulder/hip ratio by the delta method.  An index whose standard error shows that
+the data cannot pin it down comes back null with a :mod:`.diagnostics` flag; so does the
+constant hip pitch where it is near-degenerate with the body tilt and the residuals show
+systematic misfit (:func:`hip_pitch_check`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.trajectory import JOINT_INDEX as _J
+from ..errors import GaitfitError
+from ..indices import cutting_torsion_index
+from ..model.walker import body_joints
+from . import diagnostics as dg
+from .forward import walker_of
+from .problem import FitData
+
+__all__ = [
+    "covariance",
+    "derived",
+    "index_entry",
+    "unreliable_hips",
+    "hip_pitch_check",
+    "fitted_walker",
+    "Assessment",
+    "assess",
+]
+
+
+def covariance(th, data: FitData, Hd, r, T_real: int, dim: int):
+    """Covariance of the flat parameters from the data-only Gauss-Newton matrix ``Hd``
+    and the plain residuals ``r``.  Returns ``(cov, flat, rho, sigma, active)``: the
+    lag-1 autocorrelation ``rho`` (clipped to [0, 0.95]), the residual SD ``sigma``
+    (torso units) and the mask of parameters some datum depends on."""
+    flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
+    Hd = np.asarray(Hd)
+    w = np.repeat(np.asarray(data.w).reshape(-1), dim) > 0
+    rv = r[w]
+    active = np.diag(Hd) > 0
+    pa = int(active.sum())
+    n = int(w.sum())
+    dof = max(n - pa, 1)
+    s2 = float(rv @ rv) / dof
+    # lag-1 autocorrelation of residual time series -> variance inflation
+    R = r.reshape(data.obs.shape)[:T_real]
+    W = np.asarray(data.w)[:T_real]
+    num, den = 0.0, 0.0
+    for j in range(R.shape[1]):
+        for d in range(R.shape[2]):
+            ok = (W[1:, j] > 0) & (W[:-1, j] > 0)
+            a, b = R[1:, j, d][ok], R[:-1, j, d][ok]
+            num += float(a @ b)
+            den += float(b @ b)
+    rho = float(np.clip(num / den, 0.0, 0.95)) if den > 0 else 0.0
+    infl = (1 + rho) / (1 - rho)
+    JTJ = Hd[np.ix_(active, active)]
+    evals, evecs = np.linalg.eigh(JTJ)
+    floor = max(evals.max(), 1e-300) * 1e-14
+    inv = (evecs / np.maximum(evals, floor)) @ evecs.T
+    cov = np.zeros((Hd.shape[0], Hd.shape[0]))
+    idx = np.where(active)[0]
+    cov[np.ix_(idx, idx)] = inv * s2 * infl
+    return cov, flat, rho, float(np.sqrt(s2)), active
+
+
+def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
+    """Derived indices and their gradients (10, P) w.r.t. the flat parameter vector
+    (delta method): rows cm, torsion ratio, s/h, period, shoulder rotation x y z, hip
+    rotation x y z.  Analytic: the indices depend on a handful of leaves."""
+    offsets, o = {}, 0  # ravel_pytree order: sorted keys, each leaf raveled
+    for k in sorted(th):
+        n = int(np.size(th[k]))
+        offsets[k] = np.arange(o, o + n)
+        o += n
+    assert o == flat_size
+    ls, lh, lT = (float(np.asarray(th[k])) for k in ("log_s", "log_h", "log_T"))
+    s, h, T = math.exp(ls), math.exp(lh), math.exp(lT)
+    a, b = float(np.asarray(th["rot_s"])[1]), float(np.asarray(th["rot_h"])[1])
+    rs, rh = np.asarray(th["rot_s"], float), np.asarray(th["rot_h"], float)
+    vals = {
+        "cm": s / (s + h),
+        "torsion_ratio": abs(a) / max(abs(b), 1e-300),
+        "shoulder_hip_ratio": s / h,
+        "period_s": T,
+        "rot_s": np.concatenate([np.abs(rs[:2]), rs[2:]]),
+        "rot_h": np.concatenate([np.abs(rh[:2]), rh[2:]]),
+    }
+    G = np.zeros((10, flat_size))
+    i_s, i_h, i_T = offsets["log_s"][0], offsets["log_h"][0], offsets["log_T"][0]
+    G[0, i_s] = s * h / (s + h) ** 2
+    G[0, i_h] = -s * h / (s + h) ** 2
+    G[1, offsets["rot_s"][1]] = np.sign(a) / max(abs(b), 1e-300)
+    G[1, offsets["rot_h"][1]] = -abs(a) * np.sign(b) / max(b * b, 1e-300)
+    G[2, i_s] = s / h
+    G[2, i_h] = -s / h
+    G[3, i_T] = T
+    for k in range(3):
+        G[4 + k, offsets["rot_s"][k]] = np.sign(rs[k]) if k < 2 else 1.0
+        G[7 + k, offsets["rot_h"][k]] = np.sign(rh[k]) if k < 2 else 1.0
+    return vals, G
+
+
+def index_entry(value, stderr, *, null=False) -> dict:
+    """``{"value": float|None, "stderr": float|None}`` (null where not identified)."""
+    if null or value is None or not np.isfinite(value):
+        return {"value": None, "stderr": None}
+    se = None if stderr is None or not np.isfinite(stderr) else float(stderr)
+    return {"value": float(value), "stderr": se}
+
+
+def unreliable_hips(obs, valid, L0) -> dg.UnreliableHips | None:
+    """A flag when the hip points cannot carry hip indices, else ``None``.
+
+    Hip joint centres are rigid points about 0.35-0.4 torso lengths apart (CMU 02_01:
+    194 mm for a 511 mm torso).  Points much closer (< 0.3 torso) whose separation also
+    changes by more than 10 % (SD) from frame to frame are not joint centres (the Kinect
+    v1 skeleton's hips are 7-13 cm apart and jitter by 2-3 cm): hip rotations, Cm, the
+    shoulder/hip ratio and the torsion ratio would rest on noise and are withheld.
+    """
+    ok = valid[:, _J["r_hip"]] & valid[:, _J["l_hip"]]
+    if ok.sum() < 8 or not L0 > 0:
+        return None
+    d = np.linalg.norm(obs[ok, _J["r_hip"]] - obs[ok, _J["l_hip"]], axis=-1)
+    med = float(np.median(d))
+    cv = float(np.std(d)) / med if med > 0 else np.inf
+    if med / L0 < 0.3 and cv > 0.1:
+        return dg.UnreliableHips(med / L0, cv)
+    return None
+
+
+def hip_pitch_check(value, stderr, var, h_ii, rho, sigma) -> dg.Diagnostic | None:
+    """A flag when the fitted constant hip pitch (``rot_h[2]``) is not identified, else
+    ``None``.  ``var``: its variance; ``h_ii``: its diagonal of the data-only ``J^T J``.
+
+    To first order a constant pitch of the hip structure about Cm moves the joints as a
+    body tilt (``tilt`` turns the hip points about Cm; the path absorbs the shift) plus a
+    constant flexion of both thighs (fitted femur offsets) does: what tells them apart
+    are second-order terms, products of the pitch with the roll, yaw and limb angles (a
+    pitched hip structure rolls and yaws about tilted axes).  The variance inflation
+    ``vif = var * h_ii / (s^2 * inflation)`` (variance over the variance with every other
+    parameter held fixed) measures that: 4000-13000 in every 3D fit, synthetic or real,
+    against about 100 in 2D, where the image vertical fixes the tilt.  On data that follow
+    the model (white residuals) those terms suffice (the hip pitch of rotated synthetic
+    walkers is recovered with calibrated stderrs).  Where the residuals are strongly
+    correlated in time (the model does not follow the walker) they are driven by the
+    misfit instead: on CMU 35_01 the pelvis's obliquity runs about 45 deg off the model's
+    roll phase (as much in step with the yaw as with the roll), which the model cannot
+    follow, and the hip pitch went from -26.5 +- 8.4 to -0.7 +- 11.2 deg when the first
+    10 % of the frames were cut.
+    """
+    s2 = sigma**2 * (1 + rho) / (1 - rho)
+    vif = var * h_ii / s2 if s2 > 0 else 0.0
+    if vif > 1000.0 and rho > 0.5 and sigma > 1e-4:
+        return dg.HipPitchDegenerate(float(vif), float(rho))
+    if not np.isfinite(stderr) or stderr > max(2.0, abs(value)):
+        return dg.HipPitchUnidentified(float(stderr))
+    return None
+
+
+@eqx.filter_jit
+def _side_cycle(wp):
+    """The walker's joints over one cycle (120 phases), body axes: one compiled call
+    (op-by-op evaluation compiled ~100 small kernels on every cold start)."""
+    phis = jnp.linspace(0.0, 1.0, 120, endpoint=False)
+    return jax.vmap(lambda ph: body_joints(wp, ph))(phis)
+
+
+def fitted_walker(th):
+    """The fitted :class:`~gaitfit.core.params.WalkerParams` with the *signed* rotation
+    amplitudes (a negative yaw is a reversed phase relation; ``tree_at`` skips
+    WalkerParams' user-facing ">= 0" check), in the data's length units."""
+    keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
+    keep = {k: np.asarray(v) for k, v in keep.items()}
+    safe = {**keep, "rot_s": np.abs(keep["rot_s"]), "rot_h": np.abs(keep["rot_h"])}
+    return eqx.tree_at(
+        lambda w: (w.shoulder_rotation_deg, w.hip_rotation_deg),
+        walker_of(safe),
+        (jnp.asarray(keep["rot_s"]), jnp.asarray(keep["rot_h"])),
+    )
+
+
+class Assessment(NamedTuple):
+    """What :func:`assess` finds: ``indices`` (result-JSON shape), the ``diagnostics``
+    (in order), the parameter covariance, ``extra`` (see :class:`~.problem.FitResult`)
+    and the fitted walker (torso units)."""
+
+    indices: dict
+    diagnostics: list
+    covariance: np.ndarray
+    extra: dict
+    walker: object
+
+
+def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
+    """Covariance, indices with stderr and the identifiability flags of a finished
+    :class:`~.solver.Run`."""
+    th, r, J = run.theta, run.residuals, run.H_data
+    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim)
+    vals, jac = derived(th, flat.size)
+    se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
+    # an index resting on a parameter that no fitted datum depends on (the shoulder yaw
+    # when only the legs are fitted) keeps its start value: infinite stderr, not zero
+    se_all[np.any((jac != 0) & ~active[None, :], axis=1)] = np.inf
+    se = {n: float(se_all[i]) for i, n in enumerate(["cm", "torsion_ratio", "shoulder_hip_ratio"])}
+    se["period_s"] = float(se_all[3])
+    se_rs, se_rh = se_all[4:7], se_all[7:10]
+    diags = []
+    if rho > 0.5 and sigma > 1e-4:
+        diags.append(dg.CorrelatedResiduals(rho))
+    # Cm and s/h both hang on log(s/h); judge them there, where the delta method does not
+    # saturate (a run-away width gives Cm -> 1 with a deceptively small stderr)
+    g_logit = np.zeros(cov.shape[0])
+    if np.any(jac[2]):
+        nz = np.nonzero(jac[2])[0]
+        g_logit[int(nz[0])], g_logit[int(nz[-1])] = 1.0, -1.0
+    se_logit = float(np.sqrt(max(g_logit @ cov @ g_logit, 0.0)))
+    cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05 or se_logit > 0.25
+    rs_y, rh_y = float(vals["rot_s"][1]), float(vals["rot_h"][1])
+    tr_null = (
+        not np.isfinite(se["torsion_ratio"])
+        or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
+        or rh_y < 1e-6
+    )
+    shr_null = (
+        not np.isfinite(se["shoulder_hip_ratio"])
+        or se["shoulder_hip_ratio"] > 0.25
+        or se_logit > 0.25
+    )
+    obs, wv = np.asarray(data.obs)[:T_real], np.asarray(data.w)[:T_real] > 0
+    hips = unreliable_hips(obs, wv, float(data.unit)) if dim == 3 else None
+    if hips:
+        diags.append(hips)
+        cm_null = tr_null = shr_null = True
+    for name, null in (("cm", cm_null), ("torsion_ratio", tr_null)):
+        if null:
+            diags.append(dg.Unidentified(name, se[name]))
+    if shr_null:
+        diags.append(dg.Unidentified("shoulder_hip_ratio", se["shoulder_hip_ratio"]))
+    if np.asarray(th["rot_s"])[1] < 0 or np.asarray(th["rot_h"])[1] < 0:
+        diags.append(dg.ReversedYaw("shoulders" if np.asarray(th["rot_s"])[1] < 0 else "hips"))
+    if not run.converged:
+        diags.append(dg.NotConverged())
+    for part, s_ in (("shoulder", se_rs), ("hip", se_rh)):
+        blind = tuple(a for a, v in zip("xyz", s_, strict=True) if not np.isfinite(v))
+        if blind and not (part == "hip" and hips):
+            diags.append(dg.RotationBlind(part, blind))
+    pitch = None
+    if not hips and np.isfinite(se_rh[2]):
+        i_hz = int(np.nonzero(jac[9])[0][0])
+        v_hz = float(vals["rot_h"][2])
+        pitch = hip_pitch_check(
+            v_hz, float(se_rh[2]), cov[i_hz, i_hz], float(J[i_hz, i_hz]), rho, sigma
+        )
+        if pitch:
+            diags.append(pitch)
+    wp = fitted_walker(th)
+    try:
+        # Cutting's index of the fitted walker, seen from the side over one cycle
+        side = np.asarray(_side_cycle(wp))
+        cutting = float(cutting_torsion_index(side, up=1, forward=[1.0, 0.0, 0.0]))
+    except GaitfitError:
+        cutting = None
+
+    def rot_entry(v, s, null_axes):
+        return {
+            ax: index_entry(v[i], s[i], null=ax in null_axes or not np.isfinite(s[i]))
+            for i, ax in enumerate("xyz")
+        }
+
+    yaw_s_null = se_rs[1] > max(2.0, abs(rs_y))
+    yaw_h_null = se_rh[1] > max(2.0, abs(rh_y))
+    hip_null = "xyz" if hips else ("y" if yaw_h_null else "") + ("z" if pitch else "")
+    indices = {
+        "cm": index_entry(vals["cm"], se["cm"], null=cm_null),
+        "torsion_ratio": index_entry(vals["torsion_ratio"], se["torsion_ratio"], null=tr_null),
+        "shoulder_hip_ratio": index_entry(
+            vals["shoulder_hip_ratio"], se["shoulder_hip_ratio"], null=shr_null
+        ),
+        "period_s": index_entry(vals["period_s"], se["period_s"]),
+        "cutting_torsion_deg": index_entry(cutting, None, null=cm_null and tr_null),
+        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, "y" if yaw_s_null else ""),
+        "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, hip_null),
+    }
+    extra = {
+        "autocorr": rho,
+        "sigma_torso": sigma,
+        "scale": float(np.exp(th["log_L"])),
+        "log_shoulder_hip_ratio": se_logit,
+    }
+    return Assessment(indices, diags, cov, extra, wp)

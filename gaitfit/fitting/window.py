@@ -1,0 +1,97 @@
+"""The steady-walking window of a 3D recording (standing, turning and other moves out)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ..core.bodyframe import estimate_period, up_vector
+from ..core.trajectory import JOINT_INDEX as _J
+from ..errors import GaitfitError
+
+__all__ = ["movavg", "steady_window"]
+
+
+def movavg(x, w):
+    """Centred moving average over ``w`` frames, NaN-aware (NaN where mostly missing)."""
+    ok = np.isfinite(x)
+    k = np.ones(max(1, int(w)))
+    num = np.convolve(np.where(ok, x, 0.0), k, "same")
+    den = np.convolve(ok.astype(float), k, "same")
+    return np.where(den > 0.3 * k.size, num / np.maximum(den, 1e-300), np.nan)
+
+
+def steady_window(traj, period_s, up, max_turn_deg=45.0):
+    """Longest run of steady walking in a 3D recording, as ``(start, stop, period)``
+    (frames, and the period estimate of the whole recording), or ``None`` to fit every
+    frame.
+
+    Real recordings hold standing, gait initiation, sharp turns (KinectGait walkers
+    reverse on their semicircle) and non-gait moves (CMU 131_01): the periodic model fits
+    none of them.  A frame walks when the ankles' horizontal speed relative to the pelvis,
+    averaged over one cycle, exceeds half its 90th percentile (and 0.3 leg lengths/s); it
+    is steady when the lateral (right-left) line turns less than ``max_turn_deg`` per
+    cycle.  Steady data (every synthetic walker) keep all frames.
+    """
+    p = np.asarray(traj.positions, float)
+    T, fps = p.shape[0], float(traj.fps)
+    need = ("r_hip", "l_hip", "r_ankle", "l_ankle")
+    if T < 16 or any(not np.all(np.isfinite(p[:, _J[n]]), -1).any() for n in need):
+        return None
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            u = up_vector(p, up)
+            P0 = float(period_s) if period_s is not None else estimate_period(p, fps)
+        except GaitfitError:
+            if period_s is None:
+                P0 = 1.1  # typical adult gait cycle: only sets the smoothing length
+            else:
+                return None
+        w = max(3, int(round(P0 * fps)))
+        if T < 2 * w:  # too short to hold both walking and anything else
+            return None
+        pel = 0.5 * (p[:, _J["r_hip"]] + p[:, _J["l_hip"]])
+        leg = np.nanmedian(np.linalg.norm(p[:, _J["r_hip"]] - p[:, _J["r_ankle"]], axis=-1))
+        if not np.isfinite(leg) or leg <= 0:
+            return None
+        speed = []
+        for a in ("r_ankle", "l_ankle"):
+            rel = p[:, _J[a]] - pel
+            rel = rel - (rel @ u)[:, None] * u
+            v = np.linalg.norm(np.diff(rel, axis=0), axis=-1) * fps / leg
+            speed.append(np.concatenate([v[:1], v]))
+        act = movavg(np.nanmean(np.stack(speed), 0), w)
+        if not np.any(np.isfinite(act)):
+            return None
+        walking = np.isfinite(act) & (act > max(0.5 * np.nanpercentile(act, 90), 0.3))
+        lat = []
+        for a, b in (("r_shoulder", "l_shoulder"), ("r_hip", "l_hip")):
+            v = p[:, _J[a]] - p[:, _J[b]]
+            v = v - (v @ u)[:, None] * u
+            lat.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
+        lat = np.nanmean(np.stack(lat), 0)
+        lat = np.stack([movavg(lat[:, k], w) for k in range(3)], -1)
+        h = max(1, w // 2)
+        if T > h:
+            a, b = lat[h:], lat[:-h]
+            cos = np.sum(a * b, -1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+            rate = np.full(T, np.nan)
+            rate[h // 2 : h // 2 + T - h] = np.degrees(np.arccos(np.clip(cos, -1, 1))) * w / h
+            walking &= ~(rate > max_turn_deg)
+    best, i = (0, 0), 0
+    while i < T:
+        if walking[i]:
+            j = i
+            while j < T and walking[j]:
+                j += 1
+            if j - i > best[1] - best[0]:
+                best = (i, j)
+            i = j
+        else:
+            i += 1
+    n = best[1] - best[0]
+    if n < 1.5 * P0 * fps or T - n < max(0.05 * T, 0.25 * P0 * fps):
+        return None
+    return best[0], best[1], P0

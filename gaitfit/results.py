@@ -1,0 +1,136 @@
+"""The result JSON of DESIGN.md, the warning texts, and the one "value ± stderr" format.
+
+:func:`result_json` turns a :class:`~gaitfit.fitting.FitResult` into the result JSON
+(one object per input; 2D results get ``fit.azimuth_deg`` / ``fit.elevation_deg``);
+:func:`warning_texts` words the fit's typed diagnostics
+(:mod:`gaitfit.fitting.diagnostics`) as the JSON's ``warnings``; :func:`emit_warnings`
+issues them as :class:`~gaitfit.errors.GaitfitWarning` for library users (the fit
+itself issues none); :func:`format_entry` writes an index entry
+``{"value", "stderr"}`` as text.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+from .errors import GaitfitWarning
+from .fitting import diagnostics as dg
+
+__all__ = ["INDEX_KEYS", "result_json", "warning_text", "warning_texts", "emit_warnings",
+           "format_entry"]  # fmt: skip
+
+#: the scalar indices of the result JSON, in order
+INDEX_KEYS = ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s", "cutting_torsion_deg")
+
+
+def _thinned(d: dg.Thinned) -> str:
+    note = f"long recording: fitted every {d.stride}th frame" if d.stride > 1 else ""
+    if d.central is not None:
+        note = (note + "; " if note else "long recording: ") + (
+            f"fitted the central {d.central} frames ({d.seconds:.1f} s)"
+        )
+    return note
+
+
+def warning_text(d: dg.Diagnostic) -> str:
+    """The user-facing sentence of one diagnostic."""
+    if isinstance(d, dg.SteadyWindow):
+        return (
+            f"fitted frames {d.start}-{d.stop - 1} of {d.n_frames}, the longest stretch "
+            "of steady walking (standing, turning or other moves left out)"
+        )
+    if isinstance(d, dg.Thinned):
+        return _thinned(d)
+    if isinstance(d, dg.CorrelatedResiduals):
+        return (
+            f"residuals are strongly correlated in time (lag-1 r = {d.rho:.2f}): the model "
+            "does not follow this walker closely; standard errors were inflated accordingly"
+        )
+    if isinstance(d, dg.UnreliableHips):
+        return (
+            f"hip points only {d.separation:.2f} torso lengths apart with "
+            f"{100 * d.variation:.0f} % frame-to-frame variation in their distance: not hip "
+            "joint centres (e.g. a Kinect skeleton); hip rotations, Cm, shoulder/hip ratio "
+            "and torsion ratio withheld (null)"
+        )
+    if isinstance(d, dg.Unidentified):
+        if d.index == "cm":
+            return (
+                f"center of moment not identifiable from these data (stderr {d.stderr:.3g}); "
+                "reported as null"
+            )
+        if d.index == "torsion_ratio":
+            return (
+                "torsion ratio not identifiable from these data (shoulder or hip yaw not "
+                f"resolved; stderr {d.stderr:.3g}); reported as null"
+            )
+        return "shoulder/hip size ratio not identifiable from these data; reported as null"
+    if isinstance(d, dg.ReversedYaw):
+        return (
+            f"fitted yaw has the opposite phase to the thesis's walk cycle for the {d.part} "
+            "(amplitudes are reported as magnitudes)"
+        )
+    if isinstance(d, dg.NotConverged):
+        return "the optimiser stopped before converging"
+    if isinstance(d, dg.RotationBlind):
+        return (
+            f"{d.part} rotation about {', '.join(d.axes)} not identifiable (no fitted joint "
+            "depends on it); reported as null"
+        )
+    if isinstance(d, dg.HipPitchDegenerate):
+        return (
+            "hip pitch (the constant forward tilt of the hips) not identifiable from these "
+            "data: its effect on the joints is matched by a body tilt with a thigh flexion "
+            f"but for second-order terms (variance inflation {d.vif:.0f}), which the "
+            f"time-correlated misfit (lag-1 r = {d.rho:.2f}) overwhelms; reported as null"
+        )
+    if isinstance(d, dg.HipPitchUnidentified):
+        return (
+            f"hip pitch not identifiable from these data (stderr {d.stderr:.3g} deg); "
+            "reported as null"
+        )
+    raise TypeError(f"not a gaitfit diagnostic: {d!r}")
+
+
+def warning_texts(result_or_diagnostics) -> list[str]:
+    """The warning sentences of a FitResult (or of a sequence of diagnostics)."""
+    diags = getattr(result_or_diagnostics, "diagnostics", result_or_diagnostics)
+    return [warning_text(d) for d in diags]
+
+
+def emit_warnings(result, *, stacklevel: int = 2) -> None:
+    """Issue a FitResult's warnings as :class:`~gaitfit.errors.GaitfitWarning`."""
+    for text in warning_texts(result):
+        warnings.warn(text, GaitfitWarning, stacklevel=stacklevel)
+
+
+def result_json(result, input_name: str | None = None) -> dict:
+    """The result JSON of DESIGN.md for one fitted input (``result``: a FitResult)."""
+    d = {"input": input_name}
+    for k in INDEX_KEYS:
+        d[k] = result.indices[k]
+    d["shoulder_rotation_deg"] = result.indices["shoulder_rotation_deg"]
+    d["hip_rotation_deg"] = result.indices["hip_rotation_deg"]
+    d["fit"] = {
+        "converged": bool(result.converged),
+        "rms_residual": float(result.rms_residual),
+        "units": result.units,
+        "frames": int(result.frames),
+        "iterations": int(result.iterations),
+    }
+    if result.dim == 2:
+        d["fit"]["azimuth_deg"] = result.extra.get("azimuth_deg")
+        d["fit"]["elevation_deg"] = result.extra.get("elevation_deg")
+    d["warnings"] = warning_texts(result)
+    return d
+
+
+def format_entry(entry, digits: int = 3, *, null: str = "null") -> str:
+    """``"v ± s"`` (``digits`` decimals) of an index entry; ``"v"`` without a stderr;
+    ``null`` where the value is null or the entry missing."""
+    if not isinstance(entry, dict) or entry.get("value") is None:
+        return null
+    v, s = entry["value"], entry.get("stderr")
+    if s is None:
+        return f"{v:.{digits}f}"
+    return f"{v:.{digits}f} ± {s:.{digits}f}"
