@@ -1,4 +1,4 @@
-"""Fitter benchmark: our jitted Levenberg-Marquardt (``gaitfit.fitting.fitter._lm``) against scipy
+"""Fitter benchmark: our jitted Levenberg-Marquardt (``gaitfit.fitting.lm``) against scipy
 ``least_squares(method="lm")`` (finite-difference and ``jax.jacfwd`` Jacobians) and
 optimistix's Levenberg-Marquardt on the same residual, plus batch throughput.
 
@@ -6,16 +6,16 @@ optimistix's Levenberg-Marquardt on the same residual, plus batch throughput.
     python benchmarks/fit.py --quick --json  # 2 cycles at 30 fps, 200-trial batch
 
 1. Single fit: a 3D walker (pattern 1.10-4.00, torso 500 mm, 5 mm 3D RMS noise, random
-   rigid pose), prepared as :func:`gaitfit.fitting.fitter.fit` does (``_setup_3d``, ``_prior``) but
-   *without* the frame/knot padding of ``_pad_data``, so that the finite-difference
-   Jacobian is not charged for the dead padded knots (``--padded`` also times ``_lm`` on
+   rigid pose), prepared as :func:`gaitfit.fitting.fit` does (``setup_3d``, ``make_prior``)
+   but *without* the frame/knot padding of ``pad_data``, so that the finite-difference
+   Jacobian is not charged for the dead padded knots (``--padded`` also times ``lm`` on
    the padded problem, as ``fit`` runs it).  Every solver starts at the same ``x0`` and
-   minimises the same residual (``_residuals``, flattened with ``ravel_pytree``); the
+   minimises the same residual (``residuals``, flattened with ``ravel_pytree``); the
    final costs are compared.  Times are the best of ``--repeats`` warm runs; compile time
    is the first call minus the warm time.
 2. Batch: many independent short trials (one gait cycle at 30 fps, torso only: shoulder
    and hip markers, ``n_harmonics=1``, the nine Table 4 patterns with perturbed widths,
-   rotations, period and pose), fitted by ``jax.vmap`` of ``_lm`` over chunks (a vmapped
+   rotations, period and pose), fitted by ``jax.vmap`` of ``lm`` over chunks (a vmapped
    while loop runs until its slowest member converges, so chunks limit the straggler
    cost) dispatched asynchronously, by ``jax.lax.map(batch_size=chunk)`` and by a Python
    loop of single fits.  Throughput in fits/s; compile time separately.
@@ -29,6 +29,7 @@ ratios, which are measured in the same run.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -65,7 +66,9 @@ import numpy as np  # noqa: E402
 from jax.flatten_util import ravel_pytree  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
-import gaitfit.fitting.fitter as F  # noqa: E402
+import gaitfit.fitting as F  # noqa: E402
+from gaitfit import runtime  # noqa: E402
+from gaitfit.fitting import reference as ref  # noqa: E402
 from gaitfit.model.patterns import PATTERNS, pattern  # noqa: E402
 from gaitfit.model.walker import synthesize  # noqa: E402
 
@@ -93,17 +96,16 @@ def _observe(params, times, noise_mm, rng):
 
 
 def _prepare(traj, *, joints=None, period_s=None, opts=None, pad=False):
-    """The problem as :func:`gaitfit.fitting.fitter.fit` builds it (3D, one start)."""
+    """The problem as :func:`gaitfit.fitting.fit` builds it (3D, one start)."""
     opts = opts or F.FitOptions()
-    theta, data, _, _ = F._setup_3d(traj, joints, period_s, None, opts)
+    theta, data, _, _ = F.setup_3d(traj, joints, period_s, None, opts)
     if pad:
-        data, _, _, _ = F._pad_data(data, theta)
-        theta = F._pad_theta(theta, data)
+        data, theta, _, _ = F.pad_data(data, theta)
     else:
-        data["jsel"] = F._observed_joints(data["w"])  # as _pad_data does
-    n_data = int(np.sum(data["w"])) * 3
-    prior = F._prior(theta, opts.prior_weight, n_data)
-    return F._to_jnp(theta), F._to_jnp(data), prior
+        data = dataclasses.replace(data, joints=F.observed_joints(data.w))  # as pad_data does
+    n_data = int(np.sum(data.w)) * 3
+    prior = F.make_prior(theta, opts.prior_weight, n_data)
+    return F.to_jnp(theta), F.to_jnp(data), prior
 
 
 def _best(fn, n):
@@ -140,8 +142,8 @@ def single(cycles, fps, repeats, scipy_repeats, padded):
     x0, unravel = ravel_pytree(th0)
     args = (jd, prior, d0)
     n_par = int(x0.size)
-    res_j = jax.jit(lambda x: F._residuals(unravel(x), args))
-    jac_j = jax.jit(jax.jacfwd(lambda x: F._residuals(unravel(x), args)))
+    res_j = jax.jit(lambda x: F.residuals(unravel(x), args))
+    jac_j = jax.jit(jax.jacfwd(lambda x: F.residuals(unravel(x), args)))
     n_res = int(res_j(x0).size)
     _log(f"single fit: {len(times)} frames, {n_par} parameters, {n_res} residuals")
 
@@ -153,38 +155,38 @@ def single(cycles, fps, repeats, scipy_repeats, padded):
 
     # ours
     def ours():
-        return jax.block_until_ready(F._lm(th0, jd, prior, *_lm_args()))
+        return jax.block_until_ready(F.lm(th0, jd, prior, *_lm_args()))
 
     t_ours, c_ours, o = _first_and_best(ours, repeats)
-    out.update(warm_fit_s=t_ours, compile_s=c_ours, lm_steps=int(o[1]))
-    costs = {"ours": cost(ravel_pytree(o[0])[0])}
-    conv = {"ours": bool(o[2])}
+    out.update(warm_fit_s=t_ours, compile_s=c_ours, lm_steps=int(o.steps))
+    costs = {"ours": cost(ravel_pytree(o.theta)[0])}
+    conv = {"ours": bool(o.converged)}
 
     if padded:
         thp, jdp, prp = _prepare(traj, pad=True)
 
         def ours_p():
-            return jax.block_until_ready(F._lm(thp, jdp, prp, *_lm_args()))
+            return jax.block_until_ready(F.lm(thp, jdp, prp, *_lm_args()))
 
         tp, cp, _ = _first_and_best(ours_p, repeats)
         out.update(
             warm_fit_padded_s=tp,
             compile_padded_s=cp,
             padded_shape={
-                "frames": int(jdp["obs"].shape[0]),
+                "frames": int(jdp.obs.shape[0]),
                 "params": int(ravel_pytree(thp)[0].size),
             },
         )
 
     # optimistix LM on the same residual
     def optx_run():
-        return jax.block_until_ready(F._solve_optx(th0, jd, prior, d0, MAX_STEPS, RTOL, ATOL))
+        return jax.block_until_ready(F.solve_optimistix(th0, jd, prior, d0, MAX_STEPS, RTOL, ATOL))
 
     t_optx, c_optx, oo = _first_and_best(optx_run, 1)  # slow: one warm run
     out.update(optimistix_s=t_optx, optimistix_compile_s=c_optx)
-    out["optimistix_steps"] = int(oo[1])
-    costs["optimistix"] = cost(ravel_pytree(oo[0])[0])
-    conv["optimistix"] = bool(oo[2])
+    out["optimistix_steps"] = int(oo.steps)
+    costs["optimistix"] = cost(ravel_pytree(oo.theta)[0])
+    conv["optimistix"] = bool(oo.converged)
 
     # scipy lm, same x0, same residual (jitted JAX -> numpy)
     x0n = np.asarray(x0)
@@ -262,7 +264,9 @@ def _take(tree, i0, i1):
 
 
 def _lm1(th, jd, pr):
-    return F._lm(th, jd, pr, *_lm_args())
+    """One fit: ``(theta, steps, converged)``."""
+    sol = F.lm(th, jd, pr, *_lm_args())
+    return sol.theta, sol.steps, sol.converged
 
 
 def _core_worker(core, n, seed, reps, barrier, queue):
@@ -341,7 +345,7 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=
     P = int(ravel_pytree(_take(TH, 0, 1))[0].size)
     out = {
         "n_trials": n,
-        "trial": {"frames": int(JD["obs"].shape[1]), "params": P, "joints": list(TORSO)},
+        "trial": {"frames": int(JD.obs.shape[1]), "params": P, "joints": list(TORSO)},
         "variants": {},
     }
     vm = jax.jit(jax.vmap(_lm1))
@@ -429,11 +433,11 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=
         t, res = _best(lambda lm_map=lm_map: jax.block_until_ready(lm_map(TH, JD, PR)), 3)
         summarise(f"lax.map batch_size={bs}", t, max(first - t, 0.0), res, {"chunk": c})
 
-    # vmapped lanes refilled from the queue as fits end (gaitfit.fitting.fitter._lm_many)
+    # vmapped lanes refilled from the queue as fits end (gaitfit.fitting.reference.lm_many)
     for L in lanes:
 
         def run_l(L=L):
-            return jax.block_until_ready(F._lm_many(TH, JD, PR, *_lm_args(), lanes=L))
+            return jax.block_until_ready(ref.lm_many(TH, JD, PR, *_lm_args(), lanes=L))
 
         t, c, res = _first_and_best(run_l, reps)
         summarise(f"lane refill, {L} lanes", t, c, res, {"lanes": L})
@@ -474,6 +478,113 @@ def batch(n, chunks, laxmap_chunks, threads, seq_n, reps, lanes=(8,), two_cores=
 
 
 # ---------------------------------------------------------------------------------------
+def _optx_manual(fn_y, y0, to_x, cost, step_size0, max_steps):
+    """optimistix's LM stepped from Python on ``fn_y(y)`` from ``y0`` (initial trust
+    region ``step_size0``, i.e. damping ``1 / step_size0`` on the identity): the steps
+    to optimistix's own stop and to :func:`gaitfit.fitting.lm`'s stopping rule (relative
+    step below ``RTOL`` or relative cost decrease below ``ATOL``, in x-space), with the
+    cost at each."""
+    import equinox as eqx
+    import optimistix as optx
+
+    solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
+
+    def fn(y, args):
+        return fn_y(y), None
+
+    f_struct = jax.eval_shape(fn_y, y0)
+    state = solver.init(fn, y0, None, {}, f_struct, None, frozenset())
+    state = eqx.tree_at(lambda s: s.search_state.step_size, state, jnp.asarray(step_size0))
+    step = eqx.filter_jit(lambda y, st: solver.step(fn, y, None, {}, st, frozenset())[:2])
+    y, c_prev = y0, float("inf")
+    out = {"optx_stop": None, "our_stop": None}
+    for k in range(1, max_steps + 1):
+        y_eval = state.y_eval
+        y_new, state = step(y, state)
+        x_prev, x_new = np.asarray(to_x(y)), np.asarray(to_x(y_new))
+        accepted = k == 1 or not np.array_equal(np.asarray(y_new), np.asarray(y))
+        c_new = float(cost(to_x(y_new)))
+        dx = np.asarray(to_x(y_eval)) - x_prev
+        if k > 1 and out["our_stop"] is None:
+            small_step = np.linalg.norm(dx) <= RTOL * (np.linalg.norm(x_prev) + RTOL)
+            small_gain = accepted and (c_prev - c_new) <= ATOL * max(c_prev, 1e-300)
+            if small_step or small_gain:
+                out["our_stop"], out["cost_at_our_stop"] = k - 1, c_new
+        y, c_prev = y_new, (c_new if accepted else c_prev)
+        del x_new
+        if bool(state.terminate):
+            out["optx_stop"], out["cost_at_optx_stop"] = k - 1, c_new
+            break
+    out["final_cost"] = c_prev
+    return out
+
+
+def solver_question(cycles, fps, repeats):
+    """Where optimistix LM's extra steps come from (``--solver-question``): the single-fit
+    problem, optimistix's LM as is, in variables scaled by ``sqrt(diag(J^T J))`` at the
+    start, and scaled with our initial damping (1e-4 relative), each counted to its own
+    stop and to our stopping rule; steps exclude the first evaluation of ``x0`` (as
+    :func:`gaitfit.fitting.lm` counts them)."""
+    import optimistix as optx
+
+    rng = np.random.default_rng(0)
+    p = pattern("1.10-4.00", torso_length=500.0)
+    times = np.arange(int(round(cycles * float(p.period_s) * fps))) / fps
+    th0, jd, prior = _prepare(_observe(p, times, 5.0, rng))
+    d0 = jnp.asarray(0.0)
+    x0, unravel = ravel_pytree(th0)
+    args = (jd, prior, d0)
+
+    def res_x(x):
+        return F.residuals(unravel(x), args)
+
+    cost = jax.jit(lambda x: jnp.sum(res_x(x) ** 2))
+    t_ours, c_ours, o = _first_and_best(
+        lambda: jax.block_until_ready(F.lm(th0, jd, prior, *_lm_args())), repeats
+    )
+    out = {
+        "n_params": int(x0.size),
+        "ours": {"steps": int(o.steps), "warm_s": t_ours, "compile_s": c_ours,
+                 "cost": float(cost(ravel_pytree(o.theta)[0]))},
+    }  # fmt: skip
+    H0 = np.asarray(jax.jit(F.normal_equations)(th0, jd, prior, d0)[3])
+    D = np.sqrt(np.diag(H0))
+    D = jnp.asarray(np.where(D > 0, D, 1.0))
+
+    def to_x_scaled(y):
+        return x0 + y / D
+
+    variants = {
+        "optimistix as is": (res_x, x0, lambda y: y, 1.0),
+        "optimistix scaled": (lambda y: res_x(to_x_scaled(y)), jnp.zeros_like(x0), to_x_scaled, 1.0),
+        "optimistix scaled, lambda0 1e-4": (
+            lambda y: res_x(to_x_scaled(y)), jnp.zeros_like(x0), to_x_scaled, 1e4,
+        ),
+    }  # fmt: skip
+    for name, (fn_y, y0, to_x, s0) in variants.items():
+        v = _optx_manual(fn_y, y0, to_x, cost, s0, MAX_STEPS)
+        if s0 == 1.0:  # the same through optx.least_squares, timed (step_size0 is 1 there)
+            solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
+
+            @jax.jit
+            def solve(y0, fn_y=fn_y, solver=solver):
+                sol = optx.least_squares(
+                    lambda y, a: fn_y(y), solver, y0, max_steps=MAX_STEPS, throw=False
+                )
+                return sol.value, sol.stats["num_steps"]
+
+            t, c, (_, n_steps) = _first_and_best(
+                lambda y0=y0, solve=solve: jax.block_until_ready(solve(y0)), 1
+            )
+            v.update(warm_s=t, compile_s=c, num_steps=int(n_steps),
+                     per_step_vs_ours=(t / int(n_steps)) / (t_ours / (int(o.steps) + 1)))  # fmt: skip
+        out[name] = v
+        _log(f"  {name:34s} {v}")
+    _log(f"  ours: {out['ours']}")
+    return out
+
+
+# ---------------------------------------------------------------------------------------
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="2 cycles at 30 fps, 200 trials")
@@ -488,10 +599,16 @@ def main(argv=None):
     )
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--padded", action="store_true", help="also time the padded problem")
-    ap.add_argument("--lanes", default=None, help="comma-separated lane counts of _lm_many")
+    ap.add_argument("--lanes", default=None, help="comma-separated lane counts of lm_many")
     ap.add_argument("--no-pin", action="store_true", help="do not pin to one core")
     ap.add_argument("--one-core", action="store_true", help="skip the 2-process batch run")
+    ap.add_argument(
+        "--solver-question",
+        action="store_true",
+        help="only: optimistix LM's steps with our scaling, damping start and stopping rule",
+    )
     a = ap.parse_args(argv)
+    runtime.enable_float64()  # as the gaitfit programs (import gaitfit no longer does it)
     q = a.quick
     cycles, fps = (2.0, 30.0) if q else (4.0, 60.0)
     n = a.batch or (200 if q else 1000)
@@ -520,14 +637,24 @@ def main(argv=None):
     }
     _log("versions:", {k: info[k] for k in ("jax", "jaxlib", "optimistix", "scipy", "cpu_count")})
     t_all = time.perf_counter()
+    if a.solver_question:
+        res = solver_question(cycles, fps, repeats)
+        if a.json:
+            print(json.dumps(res))
+        return res
     s = single(cycles, fps, repeats, 2 if q else 3, a.padded)
     _log(
         f"\n{'solver':34s} {'warm s':>9s} {'compile s':>9s} {'ours x':>7s} {'cost':>12s} "
         f"{'rel diff':>9s} {'conv':>5s}"
     )
     rows = [
-        ("ours (_lm)", s["warm_fit_s"], s["compile_s"], "ours"),
-        ("optimistix LM (_solve_optx)", s["optimistix_s"], s["optimistix_compile_s"], "optimistix"),
+        ("ours (lm)", s["warm_fit_s"], s["compile_s"], "ours"),
+        (
+            "optimistix LM (solve_optimistix)",
+            s["optimistix_s"],
+            s["optimistix_compile_s"],
+            "optimistix",
+        ),
         ("scipy lm, FD jacobian", s["scipy_fd_s"], None, "scipy_fd"),
         ("scipy lm, jitted jacfwd", s["scipy_jax_s"], None, "scipy_jax"),
     ]

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitfit.results import format_entry
+
 REPO = Path(__file__).resolve().parents[1]
 EXTERNAL = REPO / ".." / "shared" / "data" / "external"
 CMU = ("cmu-mocap/02_01.c3d", "cmu-mocap/35_01.amc", "cmu-mocap/131_01.bvh")
@@ -76,10 +78,7 @@ def value(res: dict, path) -> float | None:
 
 
 def _fmt(e, d=2) -> str:
-    if e is None or e.get("value") is None:
-        return "null"
-    s = e.get("stderr")
-    return f"{e['value']:.{d}f}" + (f" ± {s:.{d}f}" if s is not None else "")
+    return format_entry(e, d)
 
 
 def sex_separation(results: dict) -> list[dict]:

@@ -1,5 +1,5 @@
 """LM steps and indices over the 9 real files and 10 synthetic fits, for one initial
-damping: how ``gaitfit.fitting.fitter._LAMBDA0`` was chosen (benchmarks/README.md, third session).
+damping: how ``gaitfit.fitting.solver.LAMBDA0`` was chosen (benchmarks/README.md, third session).
 
     python scripts/solver_steps.py                 # the default damping
     python scripts/solver_steps.py --lambda0 1e-3  # the second session's
@@ -20,8 +20,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-import gaitfit.fitting.fitter as F
+import gaitfit.fitting as F
 from gaitfit.core.trajectory import Trajectory
+from gaitfit.fitting import solver
 from gaitfit.model.camera import Camera, project
 from gaitfit.model.patterns import PATTERNS, pattern
 from gaitfit.model.walker import synthesize
@@ -46,7 +47,7 @@ def main(argv=None):
     ap.add_argument("--lambda0", type=float, default=None, help="initial LM damping")
     a = ap.parse_args(argv)
     if a.lambda0 is not None:
-        F._LAMBDA0 = a.lambda0  # read when the solver is traced
+        solver.LAMBDA0 = a.lambda0  # read when the solver is traced
     warnings.simplefilter("ignore")
     jax.config.update("jax_enable_x64", True)
     rd = _real_data_table()
@@ -70,7 +71,7 @@ def main(argv=None):
     for k, (steps, ok, cm, tor) in out.items():
         fmt = lambda v: "null" if v is None else f"{v:.7f}"  # noqa: E731
         print(f"{k:34s} steps {steps:4d}  converged {ok!s:5s}  cm {fmt(cm)}  torsion {fmt(tor)}")
-    print(f"lambda0 {F._LAMBDA0:g}: total steps {sum(v[0] for v in out.values())} "
+    print(f"lambda0 {solver.LAMBDA0:g}: total steps {sum(v[0] for v in out.values())} "
           f"({time.perf_counter() - t0:.0f} s)")  # fmt: skip
 
 

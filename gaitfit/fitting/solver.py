@@ -17,7 +17,6 @@ from typing import NamedTuple
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import lineax as lx
 import numpy as np
 import optimistix as optx
 from jax.flatten_util import ravel_pytree
@@ -177,7 +176,7 @@ def solve_optimistix(theta0, data, prior, delta, max_steps, rtol, atol) -> Solut
     """The same problem through optimistix's Levenberg-Marquardt (dense QR) on
     :func:`~.objective.residuals`: the cross-check (``FitOptions(solver="optimistix")``)
     and the benchmark's comparison.  ``max_steps``, ``rtol``, ``atol`` are static."""
-    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol, linear_solver=lx.QR())
+    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)  # its default: lineax QR
     sol = optx.least_squares(
         residuals,
         solver,

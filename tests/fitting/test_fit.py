@@ -11,14 +11,17 @@ import numpy as np
 import pytest
 from jax.flatten_util import ravel_pytree
 
-import gaitfit.fitting.fitter as F
+import gaitfit.fitting as F
 from gaitfit import GaitfitError, Trajectory
 from gaitfit.core.params import WalkerParams
 from gaitfit.core.rotations import tilt
+from gaitfit.fitting import diagnostics as dg
+from gaitfit.fitting import reference as ref
 from gaitfit.model.camera import Camera, project
 from gaitfit.model.kinematics import live_columns, local_joints_and_jacobian
 from gaitfit.model.patterns import PATTERNS, pattern
 from gaitfit.model.walker import joints_from_angles, synthesize
+from gaitfit.results import result_json, warning_texts
 
 warnings.simplefilter("ignore")
 
@@ -84,55 +87,52 @@ def test_kinematics_of_a_joint_subset_are_the_rows_of_the_full_ones():
 def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
     tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=1.2)
     if dim == 3:
-        theta, data, *_ = F._setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
+        theta, data, *_ = F.setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
         theta["tilt"] = np.array([0.05, -0.03])
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
-        theta, data, *_ = F._setup_2d(t2, None, 35 / 30, F.FitOptions())
-        data["R_align"] = np.eye(3)
+        theta, data, *_ = F.setup_2d(t2, None, 35 / 30, F.FitOptions())
         theta["el"] = np.array(7.0)
     theta["osc"] = np.random.default_rng(0).normal(size=(3, 4)) * 0.05
-    jd, th = F._to_jnp(data), F._to_jnp(theta)
-    y, J = jax.jit(F._predict_and_jac)(th, jd)
+    jd, th = F.to_jnp(data), F.to_jnp(theta)
+    y, J = jax.jit(ref.predict_and_jac)(th, jd)
     flat, unravel = ravel_pytree(th)
-    J_ad = jax.jacfwd(lambda x: F._predict(unravel(x), jd))(flat)
+    J_ad = jax.jacfwd(lambda x: F.predict(unravel(x), jd))(flat)
     scale = float(jnp.abs(J_ad).max())
     np.testing.assert_allclose(J, J_ad, atol=1e-11 * scale)
     # central differences on a few columns (an outside check on both)
     for i in (0, flat.size // 3, flat.size // 2, flat.size - 1):
         e = jnp.zeros_like(flat).at[i].set(1e-6)
-        fd = (F._predict(unravel(flat + e), jd) - F._predict(unravel(flat - e), jd)) / 2e-6
+        fd = (F.predict(unravel(flat + e), jd) - F.predict(unravel(flat - e), jd)) / 2e-6
         np.testing.assert_allclose(J[..., i], fd, atol=1e-6 * scale)
 
 
 @pytest.mark.parametrize("dim", [3, 2])
 @pytest.mark.parametrize("delta", [0.0, 0.02])
 def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
-    # _normal_equations folds each frame's rows into z-space (J^T J = sum A^T Mz A);
+    # normal_equations folds each frame's rows into z-space (J^T J = sum A^T Mz A);
     # the reference forms the full (T*13*D, P) Jacobian and its Gram matrix, and that
     # Jacobian is itself checked against autodiff and finite differences above.
     tr = synthesize(pattern("0.90-0.25"), fps=30, cycles=1.3)
     if dim == 3:
-        theta, data, *_ = F._setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
+        theta, data, *_ = F.setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
         theta["tilt"] = np.array([0.04, 0.02])
     else:
         uv = np.asarray(project(Camera(azimuth_deg=40.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
-        theta, data, *_ = F._setup_2d(t2, None, 35 / 30, F.FitOptions())
-        data["R_align"] = np.eye(3)
+        theta, data, *_ = F.setup_2d(t2, None, 35 / 30, F.FitOptions())
     rng = np.random.default_rng(3)
     theta["osc"] = rng.normal(size=(3, 4)) * 0.05
     theta["rot_h"] = np.asarray(theta["rot_h"]) + rng.normal(size=3)
-    data["w"] = data["w"] * (rng.uniform(size=data["w"].shape) > 0.2)  # missing values
-    data["w"][:, [0, 6]] = 0.0  # head and left wrist never seen: their rows are skipped
-    data, theta, *_ = F._pad_data(data, theta)
-    theta = F._pad_theta(theta, data)
-    assert list(data["jsel"]) == [1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12]
-    jd, th = F._to_jnp(data), F._to_jnp(theta)
-    prior = F._prior(theta, 1.0, int(np.sum(data["w"])) * dim)
-    a = jax.jit(F._normal_equations)(th, jd, prior, jnp.asarray(delta))
-    b = jax.jit(F._normal_equations_dense)(th, jd, prior, jnp.asarray(delta))
+    w = data.w * (rng.uniform(size=data.w.shape) > 0.2)  # missing values
+    w[:, [0, 6]] = 0.0  # head and left wrist never seen: their rows are skipped
+    data, theta, *_ = F.pad_data(dataclasses.replace(data, w=w), theta)
+    assert list(data.joints) == [1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12]
+    jd, th = F.to_jnp(data), F.to_jnp(theta)
+    prior = F.make_prior(theta, 1.0, int(np.sum(data.w)) * dim)
+    a = jax.jit(F.normal_equations)(th, jd, prior, jnp.asarray(delta))
+    b = jax.jit(ref.normal_equations_dense)(th, jd, prior, jnp.asarray(delta))
     for x, y, name in zip(a, b, ("r", "cost", "g", "H", "H_data"), strict=True):
         x, y = np.asarray(x), np.asarray(y)
         np.testing.assert_allclose(
@@ -140,11 +140,9 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
         )
     assert np.abs(np.asarray(a[3])).max() > 0
     # outside check: the gradient (d cost / dx = 2 g) against central differences of the
-    # residual vector that optimistix minimises (written separately: _residuals)
+    # residual vector that optimistix minimises (written separately: residuals)
     flat, unravel = ravel_pytree(th)
-    cost = jax.jit(
-        lambda x: jnp.sum(F._residuals(unravel(x), (jd, prior, jnp.asarray(delta))) ** 2)
-    )
+    cost = jax.jit(lambda x: jnp.sum(F.residuals(unravel(x), (jd, prior, jnp.asarray(delta))) ** 2))
     assert float(cost(flat)) == pytest.approx(float(a[1]), rel=1e-12)
     g = np.asarray(a[2])
     for i in (0, flat.size // 4, flat.size // 2, flat.size - 3):
@@ -175,7 +173,7 @@ def test_3d_nine_patterns_acceptance(name):
     # the constant hip pitch is told from a body tilt only by second-order terms; on data
     # that follow the model it is still reported, and within its stderr
     hz = I["hip_rotation_deg"]["z"]
-    assert hz["value"] is not None, res.warnings
+    assert hz["value"] is not None, warning_texts(res)
     assert abs(hz["value"] - float(p.hip_rotation_deg[2])) < 3.5 * hz["stderr"], hz
     # the residual is the noise: 5 mm 3D RMS
     assert res.rms_residual == pytest.approx(5.0, rel=0.1)
@@ -288,7 +286,7 @@ def test_side_view_confound_is_reported_not_hidden():
         e = res.indices[k]
         truth = float(getattr(p, k))
         if e["value"] is None:
-            assert any(k.replace("_", " ")[:8] in w for w in res.warnings)
+            assert any(k.replace("_", " ")[:8] in w for w in warning_texts(res))
         else:
             assert abs(e["value"] - truth) < 3 * e["stderr"], (k, e, truth)
             assert e["stderr"] > 3 * oblique.indices[k]["stderr"], (k, e)
@@ -302,7 +300,7 @@ def test_ankles_only_uncertainty_grows_honestly():
     # the unseen shoulder width moves the legs only through Cm's height (which the path
     # absorbs): without the weak width prior the LM drifted along it for 200 steps
     assert ankles.converged and ankles.iterations < 60, ankles.iterations
-    assert not any("before converging" in w for w in ankles.warnings)
+    assert not any("before converging" in w for w in warning_texts(ankles))
     assert ankles.indices["period_s"]["value"] == pytest.approx(float(p.period_s), rel=0.01)
     for k in ("cm", "torsion_ratio"):
         a, f = ankles.indices[k], full.indices[k]
@@ -310,7 +308,7 @@ def test_ankles_only_uncertainty_grows_honestly():
             assert a["stderr"] > 3 * f["stderr"], k
             assert abs(a["value"] - float(getattr(p, k))) < 3 * a["stderr"]
         else:
-            assert any("not identifiable" in w for w in ankles.warnings)
+            assert any("not identifiable" in w for w in warning_texts(ankles))
 
 
 def test_treadmill_and_narrow_hips():
@@ -347,12 +345,10 @@ def test_curved_walk(name, turn):
     rng = np.random.default_rng(4)
     pos = np.einsum("tij,tnj->tni", Ry, pos - Q) + Q
     pos = pos @ _rot(rng).T + rng.normal(scale=5.0 / np.sqrt(3), size=pos.shape)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = F.fit(tr.with_positions(pos))
+    res = F.fit(tr.with_positions(pos))
     assert res.converged
-    assert not [w for w in caught if "correlated in time" in str(w.message)]  # no misfit
-    assert res.to_json()["fit"]["rms_residual"] < 5.5  # 5 mm 3D RMS noise
+    assert not [d for d in res.diagnostics if isinstance(d, dg.CorrelatedResiduals)]  # no misfit
+    assert result_json(res)["fit"]["rms_residual"] < 5.5  # 5 mm 3D RMS noise
     I = res.indices
     assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
     tr_ = I["torsion_ratio"]
@@ -420,26 +416,26 @@ def test_start_follows_a_turning_tilted_torso_only_walk():
     Ry[:, 2, 0], Ry[:, 2, 2] = -np.sin(h), np.cos(h)
     ctr = pos.mean(1, keepdims=True)
     turned = np.einsum("tij,tnj->tni", Ry, pos - ctr) + ctr
-    theta, data, *_ = F._setup_3d(tr.with_positions(turned), None, None, None, F.FitOptions())
-    heading = np.asarray(data["B"]) @ np.asarray(theta["heading"])
+    theta, data, *_ = F.setup_3d(tr.with_positions(turned), None, None, None, F.FitOptions())
+    heading = np.asarray(data.B) @ np.asarray(theta["heading"])
     turn = np.rad2deg(np.polyfit(t, heading, 1)[0] * t[-1])  # the spline's mean rate
     assert 45.0 < turn < 75.0, turn
     # tilt: rotate the data 35 deg about the data's x axis (body up is data y)
     a = np.deg2rad(35.0)
     Rx = np.array([[1.0, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-    theta, data, *_ = F._setup_3d(tr.with_positions(pos @ Rx.T), None, None, None, F.FitOptions())
-    up0 = np.asarray(data["R_align"]) @ np.asarray(tilt(*theta["tilt"])) @ [0.0, 1.0, 0.0]
+    theta, data, *_ = F.setup_3d(tr.with_positions(pos @ Rx.T), None, None, None, F.FitOptions())
+    up0 = np.asarray(data.R_align) @ np.asarray(tilt(*theta["tilt"])) @ [0.0, 1.0, 0.0]
     true_up = Rx @ [0.0, 1.0, 0.0]
     assert np.rad2deg(np.arccos(np.clip(up0 @ true_up, -1, 1))) < 6.0  # the walker's lean
     torso = ("r_shoulder", "l_shoulder", "r_hip", "l_hip")
-    theta, *_ = F._setup_3d(tr.with_positions(pos @ Rx.T), torso, p.period_s, None, F.FitOptions())
+    theta, *_ = F.setup_3d(tr.with_positions(pos @ Rx.T), torso, p.period_s, None, F.FitOptions())
     d = (float(theta["phase"]) - 0.3 + 0.5) % 1.0 - 0.5
     assert abs(d) < 0.05, float(theta["phase"])
 
 
 def test_lane_refilled_batch_matches_single_fits():
-    # _lm_many: 7 torso-only problems on 3 lanes refilled from the queue give the same
-    # fits (steps, convergence, parameters) as _lm one at a time
+    # reference.lm_many: 7 torso-only problems on 3 lanes refilled from the queue give the
+    # same fits (steps, convergence, parameters) as lm one at a time
     rng = np.random.default_rng(5)
     torso = ("r_shoulder", "l_shoulder", "r_hip", "l_hip")
     opts = F.FitOptions(n_harmonics=1)
@@ -448,18 +444,19 @@ def test_lane_refilled_batch_matches_single_fits():
         p = pattern(name, torso_length=500.0)
         tr = _observe3d(p, fps=30, cycles=1.0, noise_mm=5.0, seed=100 + i)
         tr = tr.with_positions(np.asarray(tr.positions)[:36])
-        th, data, *_ = F._setup_3d(
+        th, data, *_ = F.setup_3d(
             tr, torso, float(p.period_s) * (1 + 0.05 * rng.normal()), None, opts
         )
-        data["jsel"] = F._observed_joints(data["w"])
-        prior = F._prior(th, opts.prior_weight, int(np.sum(data["w"])) * 3)
-        probs.append((F._to_jnp(th), F._to_jnp(data), prior))
+        data = dataclasses.replace(data, joints=F.observed_joints(data.w))
+        prior = F.make_prior(th, opts.prior_weight, int(np.sum(data.w)) * 3)
+        probs.append((F.to_jnp(th), F.to_jnp(data), prior))
     stack = jax.tree.map(lambda *a: jnp.stack(a), *probs)
     args = (jnp.asarray(0.0), jnp.asarray(200), jnp.asarray(1e-8), jnp.asarray(1e-8))
-    th_b, steps_b, ok_b, cost_b = F._lm_many(*stack, *args, lanes=3)
+    th_b, steps_b, ok_b, cost_b = ref.lm_many(*stack, *args, lanes=3)
     assert bool(np.all(np.asarray(ok_b)))
     for i, pr in enumerate(probs):
-        th1, steps1, ok1, *_ = F._lm(*pr, *args)
+        th1, steps1, res1, *_ = F.lm(*pr, *args)
+        assert bool(res1 == F.RESULTS.successful)
         assert int(steps_b[i]) == int(steps1)
         x1 = np.asarray(ravel_pytree(th1)[0])
         xb = np.asarray(ravel_pytree(jax.tree.map(lambda a, i=i: a[i], th_b))[0])
