@@ -60,8 +60,9 @@ def _window_3d(traj, period_s, up):
         return (i0, i1), traj, P_all
 
 
-def build_problem(traj, *, joints=None, period_s=None, up=None, azimuth_hint=None,
-                  options: FitOptions | None = None) -> Problem:  # fmt: skip
+def build_problem(
+    traj, *, joints=None, period_s=None, up=None, azimuth_hint=None, options=None
+) -> Problem:
     """The fit's starts, data and prior from a canonical trajectory (see :func:`fit`)."""
     opts = options or FitOptions()
     n_all, window = traj.n_frames, None
@@ -142,8 +143,9 @@ def fit(
     """
     opts = options or FitOptions()
     traj = traj.canonical()
-    pb = build_problem(traj, joints=joints, period_s=period_s, up=up,
-                       azimuth_hint=azimuth_hint, options=opts)  # fmt: skip
+    pb = build_problem(
+        traj, joints=joints, period_s=period_s, up=up, azimuth_hint=azimuth_hint, options=opts
+    )
     k_best, run = _multistart(pb, opts)
     a = assess(run, pb.data, pb.T_real, traj.dim)
     pred = _predicted(run, pb)

@@ -93,6 +93,21 @@ class FitResult:
     extra: dict = field(default_factory=dict)
     predicted: np.ndarray | None = None
 
+    # conveniences for library users (README, notebooks); the schema and the texts live
+    # in gaitfit.results, imported at call time (it imports this package's diagnostics)
+    @property
+    def warnings(self) -> list[str]:
+        """The diagnostics as sentences (:func:`gaitfit.results.warning_texts`)."""
+        from ..results import warning_texts
+
+        return warning_texts(self.diagnostics)
+
+    def to_json(self, input_name: str | None = None) -> dict:
+        """The result JSON of DESIGN.md (:func:`gaitfit.results.result_json`)."""
+        from ..results import result_json
+
+        return result_json(self, input_name)
+
 
 class ZLayout:
     """Named components of the per-frame vector ``z`` (static; shared by 2D and 3D).

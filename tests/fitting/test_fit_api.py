@@ -176,6 +176,7 @@ def test_result_json_schema_and_value_stderr_format():
         "elevation_deg": 1.0,
     }
     assert d["warnings"] == ["the optimiser stopped before converging"]
+    assert fr.warnings == d["warnings"] and fr.to_json("x.csv") == d  # the conveniences
     assert results.format_entry(d["cm"]) == "0.500 ± 0.010"
     assert results.format_entry(d["shoulder_rotation_deg"]["x"], 2) == "1.00"
     assert results.format_entry(d["hip_rotation_deg"]["x"]) == "null"
