@@ -47,7 +47,7 @@ from IPython.display import Image, display  # noqa: E402
 
 from gaitfit import JOINTS, Camera, GaitfitWarning  # noqa: E402
 from gaitfit import plot as gp  # noqa: E402
-from gaitfit.fitting.fitter import fit  # noqa: E402
+from gaitfit.fitting import fit  # noqa: E402
 from gaitfit.model.walker import synthesize  # noqa: E402
 from gaitfit.model.patterns import pattern  # noqa: E402
 from gaitfit.video.render import render_frames, render_video  # noqa: E402

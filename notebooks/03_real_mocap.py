@@ -52,7 +52,7 @@ from gaitfit import GaitfitError, GaitfitWarning  # noqa: E402
 from gaitfit import indices as gi  # noqa: E402
 from gaitfit import plot as gp  # noqa: E402
 from gaitfit.app.analyze import analyze_trajectory, load_input  # noqa: E402
-from gaitfit.fitting.fitter import fit  # noqa: E402
+from gaitfit.fitting import fit  # noqa: E402
 
 
 def repo_root(start: Path) -> Path:

@@ -471,7 +471,7 @@ def _cmd_analyze(args) -> int:
     if args.json != "-" and args.jsonl != "-":
         print(format_table(results))
     if args.plot:
-        from ..plot.figures import save_result_plot
+        from ..plot import save_result_plot
 
         save_result_plot(results, args.plot)
     failed = [r for r in results if r.get("error")]

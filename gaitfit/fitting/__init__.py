@@ -17,8 +17,7 @@ Modules (data flow): :mod:`.problem` (containers, ``z`` layout) -> :mod:`.start`
 :mod:`.window` (data-driven start) -> :mod:`.forward` (model in fit coordinates) ->
 :mod:`.objective` (residuals, priors) -> :mod:`.normal` (folded normal equations) ->
 :mod:`.solver` (LM) -> :mod:`.uncertainty` (covariance, indices, flags) ->
-:mod:`.driver` (:func:`fit`).  ``gaitfit.fitting.fitter`` (the module before the split)
-re-exports ``fit``, ``FitResult`` and ``FitOptions`` until its last users are updated.
+:mod:`.driver` (:func:`fit`).
 """
 
 from . import diagnostics as diagnostics

@@ -1,6 +1,6 @@
 """A fit against its data: :func:`plot_fit`, :func:`plot_residuals`, :func:`animate_fit`.
 
-``fit_result`` is a :class:`~gaitfit.fitting.fitter.FitResult` (its ``predicted``
+``fit_result`` is a :class:`~gaitfit.fitting.FitResult` (its ``predicted``
 positions, ``units`` and ``rms_residual``); 3D data and fit are both seen from the
 data's side view (:func:`gaitfit.core.bodyframe.side_basis`), 2D image data with y
 flipped up.

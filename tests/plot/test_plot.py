@@ -17,7 +17,7 @@ from matplotlib.axes import Axes  # noqa: E402
 
 from gaitfit import plot as gp  # noqa: E402
 from gaitfit.errors import GaitfitError  # noqa: E402
-from gaitfit.fitting.fitter import FitResult  # noqa: E402
+from gaitfit.fitting import FitResult  # noqa: E402
 from gaitfit.model.patterns import PATTERNS, pattern  # noqa: E402
 from gaitfit.model.walker import synthesize  # noqa: E402
 
