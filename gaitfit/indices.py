@@ -71,8 +71,19 @@ def cm_from_trajectory(data, *, per_frame: bool = False):
     shoulder - left hip and left shoulder - right hip (Figure 3; Building the Basic
     Model), as a fraction of the shoulder-midpoint to hip-midpoint distance measured from
     the shoulders.  In 3D the diagonals are skew when shoulders and hips rotate differently;
-    their closest approach is used.  Returns the mean over frames (or every frame)."""
+    their closest approach is used.  Returns the mean over frames (or every frame).
+
+    3D positions only: in a 2D view the two diagonals do not locate Cm (a side view sees
+    the near and far shoulder almost on top of each other; Cutting's side-view walker gives
+    1.33 and -0.33), so 2D input raises :class:`GaitfitError`.
+    """
     p = _pos(data)
+    if p.ndim != 3 or p.shape[-1] != 3:
+        raise GaitfitError(
+            f"cm_from_trajectory needs 3D joint positions (frames, 13, 3), got shape "
+            f"{tuple(p.shape)}; in a 2D view the diagonals do not locate Cm -- fit the "
+            "walker (gaitfit analyze) or use cm_from_widths(shoulder_width, hip_width)"
+        )
     rs, ls, rh, lh = p[:, _RS], p[:, _LS], p[:, _RH], p[:, _LH]
     x = _closest_points(rs, lh - rs, ls, rh - ls)
     ms, mh = 0.5 * (rs + ls), 0.5 * (rh + lh)
@@ -259,9 +270,9 @@ def rotation_amplitudes(
 
     x (roll) and y (yaw): amplitude of the gait-frequency harmonic (a slowly turning
     heading is absorbed by a polynomial trend of degree ``trend_deg``, default 0 for up to
-    two cycles and up to 3 for longer recordings).  z (pitch): shoulders, the peak lean
-    ``2 x`` the twice-per-cycle harmonic (``A sin^2``, :mod:`gaitfit.model`); hips, the
-    mean tilt.  Returns ``{"shoulder": (x, y, z), "hip": (x, y, z), "period_s": T}``.
+    two cycles and up to 3 for longer recordings).  z (pitch): the mean lean of the
+    shoulders and the mean tilt of the hips (both constant in :mod:`gaitfit.model.walker`,
+    after Cutting's ``calc_lean``).  Returns ``{"shoulder": (x, y, z), "hip": (x, y, z), "period_s": T}``.
     """
     if isinstance(data, Trajectory):
         times = np.asarray(data.times)
@@ -286,7 +297,7 @@ def rotation_amplitudes(
         yaw = _harmonic_fit(times, a[:, 1], omega, 2, trend_deg)[0][0]
         try:
             harms, mean = _harmonic_fit(times, a[:, 2], omega, 2, trend_deg)
-            z = 2.0 * harms[1] if part == "shoulder" else mean
+            z = mean
         except GaitfitError:
             # the per-frame pitch inversion failed on too many frames (e.g. a Kinect
             # skeleton): the pitch is not measurable, roll and yaw still are

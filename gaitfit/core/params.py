@@ -30,7 +30,10 @@ __all__ = [
     "LIMB_SEGMENTS",
     "TABLE2",
     "TABLE3",
+    "TABLE3_PRINTED",
+    "TABLE3_REPAIRS",
     "TABLE3_FRAMES",
+    "FRAMES_PER_CYCLE",
     "table3_limb_coeffs",
     "DEFAULT_SEGMENT_LENGTHS",
     "DEFAULT_HEAD_OFFSET",
@@ -59,9 +62,9 @@ TABLE2 = {
 #: Table 3 key frames (1-based frame numbers of the 36-frame sequence; 36 == 1).
 TABLE3_FRAMES = (1, 9, 18, 27, 36)
 
-#: Table 3, degrees, per segment: (x at frames 1, 9, 18, 27), (z at frames 1, 9, 18, 27).
-#: The y rotations of Table 3 are all 0.0.  Frame 36 repeats frame 1 in the table.
-TABLE3 = {
+#: Table 3 as printed, degrees, per segment: (x at frames 1, 9, 18, 27), (z at frames 1, 9,
+#: 18, 27).  The y rotations of Table 3 are all 0.0.  Frame 36 repeats frame 1 in the table.
+TABLE3_PRINTED = {
     "r_humerus": ((-10.0, -5.0, -10.0, -2.5), (15.0, 5.0, -15.0, 0.0)),
     "r_ulna": ((10.0, 2.5, 7.5, -2.5), (-12.5, -5.0, -20.0, -12.5)),
     "l_humerus": ((10.0, 2.5, 10.0, 5.0), (-15.0, 0.0, -2.5, 5.0)),
@@ -72,11 +75,37 @@ TABLE3 = {
     "l_tibia": ((-10.0, -10.0, -10.0, -10.0), (13.5, 35.0, 11.5, 7.5)),
 }
 
+#: The three printed left-side entries that break the half-cycle symmetry of the walk
+#: (left at frame k = right at frame k + half a cycle: 1 <-> 18, 9 <-> 27; x changes sign,
+#: z does not), which the other 29 left entries obey exactly: (segment, axis, key index)
+#: -> (printed, repaired).  Printed, the left arm never swings back (z at most 5 deg while
+#: the right reaches 15) and the left thigh swings back at frame 9 while the right is
+#: forward at 27.  See docs/conventions.md ("Table 3 symmetry").
+TABLE3_REPAIRS = {
+    ("l_humerus", "z", 2): (-2.5, 15.0),
+    ("l_ulna", "z", 2): (-2.5, -12.5),
+    ("l_femur", "z", 1): (-5.0, 5.0),
+}
+
+
+def _repaired_table3() -> dict:
+    out = {k: [list(v[0]), list(v[1])] for k, v in TABLE3_PRINTED.items()}
+    for (seg, axis, i), (printed, fixed) in TABLE3_REPAIRS.items():
+        row = out[seg]["xz".index(axis)]
+        assert row[i] == printed
+        row[i] = fixed
+    return {k: (tuple(v[0]), tuple(v[1])) for k, v in out.items()}
+
+
+#: Table 3 as the model uses it: :data:`TABLE3_PRINTED` with :data:`TABLE3_REPAIRS`.
+TABLE3 = _repaired_table3()
+
 #: femur, tibia, humerus, ulna (torso units; Methods, Building the Basic Model).
 DEFAULT_SEGMENT_LENGTHS = (0.77, 0.77, 0.59, 0.56)
 #: head above and forward of the shoulder midpoint (torso units).
 DEFAULT_HEAD_OFFSET = (0.6, 0.06)
-#: frames per cycle: frame 36 equals frame 1, so a cycle is 35 frames (1.1667 s at 30 fps).
+#: frames per cycle: frame 36 equals frame 1, so a cycle is 35 frames (1.1667 s at 30 fps;
+#: the thesis's "1.2 seconds" is 36 / 30, counting frame 36 too -- docs/conventions.md).
 FRAMES_PER_CYCLE = 35
 DEFAULT_PERIOD_S = FRAMES_PER_CYCLE / 30.0
 DEFAULT_STEP = 1.2  # torso units: "The step size used is 120% of torso length."

@@ -48,7 +48,7 @@ Repairs (``literal=False``, the default)
 ----------------------------------------
 The program as printed is defective; ``literal=True`` reproduces it (after the purely
 typographic fixes of item 9, without which it does not compile).  Evidence for each item is
-in ``docs/cutting.md`` and in ``tests/test_cutting.py``.
+in ``docs/cutting.md`` and in ``tests/model/test_cutting.py``.
 
 1. ``tiltNhip``: ``FEMFO = RAD * 0.4 * STEP`` tilts both femur pendulums forward by
    0.4 degrees per pixel of stride -- 44.2 degrees at step .4, torso 85.  Repair:
@@ -100,6 +100,14 @@ in ``docs/cutting.md`` and in ``tests/test_cutting.py``.
    otherwise FALFO could never accumulate); ``tiltNhip`` missing from the prototypes;
    ``ankl_tbl`` writes ``SIA[540]``, one past the end of ``float SIA[540]``.
 
+10. ``XHEAD = X + 1.6 * XLEAN + TORSO/15``: with ``#define TORSO 85`` this is C integer
+    division, 5 px; the repaired model uses the evident 85/15 = 5.667 px (head 0.667 px
+    further forward), literal mode the printed 5.
+
+The literal mode is checked against the printed program itself, compiled from
+``tests/model/data/appendix_a.c``; its integer tables live in
+:mod:`gaitfit.model.cutting_program`.
+
 Not changed: ``DELAY = 10000 / (TIME - 50)`` stays an integer division; the body lean
 (``calc_lean``), the bounce, the hip/shoulder ellipses, the limb pendulums ``SWF``,
 ``SWH``, ``SWU``, ``SWT``, the ``COSI`` inverse-pendulum advance and the occlusion schedule
@@ -108,7 +116,6 @@ are as printed.
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import NamedTuple
 
@@ -119,6 +126,7 @@ import numpy as np
 
 from ..core.trajectory import JOINTS, Trajectory
 from ..errors import GaitfitError
+from .cutting_program import RAD_PRINTED, literal_body_x, printed_ankle_table
 
 __all__ = [
     "CuttingConstants",
@@ -149,7 +157,6 @@ TABLE1_SETTINGS: dict[str, dict[str, float]] = {
     "female": {"hip_swing": 4.0 / 3.0, "shoulder_swing": 0.25},
 }
 
-_RAD_PRINTED = 0.017453  # #define RAD 0.017453 (literal mode only; repair 6)
 _RAD = math.pi / 180.0
 _TIME_MIN = 150
 
@@ -279,7 +286,7 @@ def _check_params(hip_swing, shoulder_swing, step, torso, xinit, yinit) -> None:
 
 def _constants(hip_swing, shoulder_swing, step, torso, time: int, literal: bool):
     """All derived constants of ``main`` before the drawing loop (jnp, differentiable)."""
-    rad = _RAD_PRINTED if literal else _RAD
+    rad = RAD_PRINTED if literal else _RAD
     # hipsNshldrs
     stride = step * torso * 3.25
     hex_ = hip_swing * 0.03 * stride
@@ -373,35 +380,6 @@ def cutting_constants(
 # --------------------------------------------------------------------------- tables
 
 
-@functools.lru_cache(maxsize=16)
-def _printed_ankle_table(delay: int) -> np.ndarray:
-    """``SIA[]`` exactly as ``ankl_tbl``, ``ankl_sym`` and ``ankl_end`` fill it.
-
-    Integer arithmetic as in C; 541 entries because ``ankl_tbl`` writes ``SIA[540]``.
-    """
-    sia = np.zeros(541)
-    # ankl_tbl
-    for i in range(181):
-        sia[i] = 0.0
-        sia[i + 360] = 0.0
-    # ankl_sym(N = 360 + DELAY, DELAY)
-    nn, pause = 360 + delay, delay
-    big_i = 0
-    for j in range(270, nn + 1):
-        z = big_i
-        a = (2 * z - (2 * pause * z) // (90 + pause)) * _RAD_PRINTED
-        a = (math.cos(a) + 1) / 2
-        sia[j] = a
-        sia[j - 2 * big_i] = a
-        big_i += 1
-    for big_i in range(360, nn + 1):
-        sia[big_i - 360] = sia[big_i]
-    # ankl_end(N = 180 - DELAY)
-    for i in range(180 - delay, 181):
-        sia[i + 360] = sia[i]
-    return sia
-
-
 def _ankle_bump(theta_deg, delay: int):
     """Continuous ``SIA``: raised cosine about 270 deg of half-width ``90 + DELAY`` (repair 7)."""
     d = jnp.abs(jnp.mod(theta_deg - 270.0 + 180.0, 360.0) - 180.0)
@@ -419,14 +397,6 @@ def _window_measure(u, delay: int):
     )
 
 
-def _printed_fall_counts(delay: int):
-    """Per 9-degree frame, how many of the two FALFO ``if``s fire (0, 1 or 2)."""
-    frames = np.arange(0, 360, FRAME_STEP_DEG)
-    cnt = ((frames >= 180 - delay) & (frames <= 180 + delay)).astype(float)
-    cnt += ((frames >= 360 - delay) | (frames <= delay)).astype(float)
-    return frames, cnt
-
-
 # --------------------------------------------------------------------------- the model
 
 
@@ -442,21 +412,7 @@ def _body_x(theta, c: CuttingConstants, xinit, literal: bool):
         rate = 0.02 * stride / FRAME_STEP_DEG  # STEP*.02 per 9 degrees
         fall = rate * (n_cycle * 4.0 * c.DELAY + _window_measure(u, c.DELAY))
         return xinit + half * stride - cosi * stride / 2 + fall
-    # literal: per-frame FALFO increments, int-truncated XINIT updates (i = 180 and 351)
-    frames, cnt = _printed_fall_counts(c.DELAY)
-    first = frames <= 180
-    in_first = u <= 180.0
-    mask = (frames <= u[..., None]) & (first == in_first[..., None])
-    falfo = 0.02 * stride * jnp.sum(jnp.where(mask, cnt, 0.0), axis=-1)
-    f1 = 0.02 * stride * cnt[first].sum()
-    f2 = 0.02 * stride * cnt[~first].sum()
-    adv1 = jnp.floor(stride + f1)
-    adv2 = jnp.floor(stride + f2)
-    x_init = xinit + n_cycle * (adv1 + adv2) + jnp.where(in_first, 0.0, adv1)
-    cosi = jnp.where(
-        in_first, jnp.sin((u + 90.0) * _RAD_PRINTED), jnp.sin((u - 90.0) * _RAD_PRINTED)
-    )
-    return x_init - cosi * stride / 2 + falfo
+    return literal_body_x(theta, stride, c.DELAY, xinit)
 
 
 def _positions(phase, hip_swing, shoulder_swing, step, torso, xinit, yinit, time, literal):
@@ -466,11 +422,11 @@ def _positions(phase, hip_swing, shoulder_swing, step, torso, xinit, yinit, time
     if literal:
         # The program indexes its tables with i in 0..359 (per cycle) and integer degrees.
         u = jnp.mod(theta, 360.0)
-        r = _RAD_PRINTED
+        r = RAD_PRINTED
         sina = jnp.sin(u * r)  # SI[i]
         cosa = jnp.sin((u + 90.0) * r)  # SI[i + 90]
         cos2a = jnp.sin((2.0 * u + 90.0) * r)  # SI[i * 2 + 90]
-        table = jnp.asarray(_printed_ankle_table(c.DELAY))
+        table = jnp.asarray(printed_ankle_table(c.DELAY))
         idx = jnp.floor(u).astype(jnp.int32)
         sina1 = table[idx]  # SIA[i]
         sina2 = table[idx + 180]  # SIA[i + 180]
@@ -486,7 +442,8 @@ def _positions(phase, hip_swing, shoulder_swing, step, torso, xinit, yinit, time
     y = yinit - c.BOUNCE * cos2a
 
     # Locate Head
-    xhead = x + 1.6 * c.XLEAN + c.TORSO / 15
+    # TORSO/15 is an integer division in C (#define TORSO 85): 5, not 5.667
+    xhead = x + 1.6 * c.XLEAN + (jnp.floor(c.TORSO / 15) if literal else c.TORSO / 15)
     yhead = y + 1.6 * c.YLEAN
     # Locate Hips
     hx = c.HEX * cosa

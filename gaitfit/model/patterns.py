@@ -105,38 +105,73 @@ def pattern(name: str, **overrides) -> WalkerParams:
     return pattern_params(q, r, **overrides)
 
 
-def exaggerate(params: WalkerParams, percent: float) -> WalkerParams:
-    """Exaggerate a walker along the masculine-feminine axis by ``percent`` (>= -100).
+def _formula2_roll_factor(yaw_deg: float, new_yaw_deg: float, y_per_x: float) -> float:
+    """How much a roll grows when its yaw goes from ``yaw_deg`` to ``new_yaw_deg``.
 
-    Motion (after "increasing the masculine feature of shoulder rotation by 20%",
-    Summary): the sex-typical rotation grows by ``percent`` - the shoulder rotations (x, y)
-    if the torsion ratio is above 1, the hip rotations if below; an androgynous 1:1 motion
-    is unchanged.  Form: the log shoulder/hip size ratio moves away from the androgynous
-    1.04 by the factor ``1 + percent/100``, keeping ``s + h``.  Both keep the geometry valid
-    at any strength (widths and amplitudes stay positive; the thesis's +50 %, +100 % and
-    200 %, 300 % increases all work).  ``percent = -100`` removes the sex-typical excess.
+    Table 2's rolls and yaws both come from Formula (2) on the Table 1 excursions
+    (torso 10, ``t = 5``, half width ``s = 4``; :func:`gaitfit.indices.table2_from_table1`):
+    the yaw from the x-excursion, the roll from the y-excursion = x-excursion / 5
+    (shoulders) or / 4 (hips).  Formula (2) is inverted for the x-excursion behind each
+    yaw, and the ratio of the two rolls that Formula (2) gives is returned.
+    """
+    t, s = 5.0, 4.0
+    big_h = math.hypot(t, s)
+    lam = math.asin(t / big_h)
+
+    def excursion(a_deg):  # inverse of Formula (2): d = t - H sin(lambda - alpha)
+        return t - big_h * math.sin(lam - math.radians(a_deg))
+
+    def roll(d):  # Formula (2)
+        return lam - math.asin((t - d) / big_h)
+
+    d0, d1 = excursion(yaw_deg), excursion(new_yaw_deg)
+    if not (0 < d1 * y_per_x < t + big_h and d0 > 0):
+        raise GaitfitError(
+            f"a yaw of {new_yaw_deg:.3g} deg is beyond Formula (2)'s geometry; use a smaller "
+            "exaggeration"
+        )
+    return roll(d1 * y_per_x) / roll(d0 * y_per_x)
+
+
+def exaggerate(params: WalkerParams, percent: float, *, form: bool = True) -> WalkerParams:
+    """Exaggerate a walker along the masculine-feminine axis by ``percent`` (> -100).
+
+    Motion, as the thesis's numbers define it: +P % multiplies the sex-typical dominant
+    rotation by ``1 + P/100`` -- the shoulder yaw if the torsion ratio is above 1, the hip
+    yaw if below (an androgynous 1:1 motion is unchanged).  Figures 11 and 12 ("Motion
+    Pattern 7.62", "0.13") are Table 2's 6.44/1.69 = 3.81 doubled and 1.69/6.44 = 0.262
+    halved at +100 %, and "increasing the masculine feature of shoulder rotation by 20%"
+    (Summary) is ``x 1.2``; so the torsion ratio becomes ``r (1 + P/100)`` (masculine) or
+    ``r / (1 + P/100)`` (feminine).  The roll of the same structure follows its yaw through
+    Formula (2) (:func:`_formula2_roll_factor`); pitches are unchanged.  200 % and 300 %
+    (the thesis's Marilyn Monroe remark) work the same way.
+
+    Form (``form=True``, the "modelling" conditions): the log shoulder/hip size ratio moves
+    away from the androgynous 1.04 by the factor ``1 + P/100``, keeping ``s + h``; 1.10
+    becomes 1.163 at +100 % (Cm 52.4 % -> 53.8 %), 0.98 becomes 0.923 (49.5 % -> 48.0 %).
+    The thesis gives no number for exaggerated form; see ``docs/conventions.md``.
     """
     p = float(percent)
-    if not math.isfinite(p) or p < -100:
-        raise GaitfitError(f"exaggeration must be a number >= -100 percent, got {percent}")
+    if not math.isfinite(p) or p <= -100:
+        raise GaitfitError(
+            f"exaggeration must be a number above -100 percent, got {percent}; "
+            "+100 doubles the sex-typical rotation, -50 halves it"
+        )
     f = 1.0 + p / 100.0
     sr = np.asarray(params.shoulder_rotation_deg, float).copy()
     hr = np.asarray(params.hip_rotation_deg, float).copy()
     tr = float(params.torsion_ratio)
     if tr > 1.0 + 1e-12:
-        # grow shoulder rotation: the excess over the hip yaw scales by f
-        target = hr[1] + (sr[1] - hr[1]) * f
-        sr[:2] *= target / sr[1]
+        sr[0] *= _formula2_roll_factor(sr[1], sr[1] * f, 1.0 / 5.0)
+        sr[1] *= f
     elif tr < 1.0 - 1e-12:
-        target = sr[1] + (hr[1] - sr[1]) * f
-        hr[:2] *= target / hr[1]
-    s, h = float(params.shoulder_width), float(params.hip_width)
-    q = s / h
-    q_new = ANDROGYNOUS_SIZE_RATIO * (q / ANDROGYNOUS_SIZE_RATIO) ** f
-    tot = s + h
-    return params.replace(
-        shoulder_width=tot * q_new / (1 + q_new),
-        hip_width=tot / (1 + q_new),
-        shoulder_rotation_deg=sr,
-        hip_rotation_deg=hr,
-    )
+        hr[0] *= _formula2_roll_factor(hr[1], hr[1] * f, 1.0 / 4.0)
+        hr[1] *= f
+    changes = dict(shoulder_rotation_deg=sr, hip_rotation_deg=hr)
+    if form:
+        s, h = float(params.shoulder_width), float(params.hip_width)
+        q_new = ANDROGYNOUS_SIZE_RATIO * (s / h / ANDROGYNOUS_SIZE_RATIO) ** f
+        changes.update(
+            shoulder_width=(s + h) * q_new / (1 + q_new), hip_width=(s + h) / (1 + q_new)
+        )
+    return params.replace(**changes)

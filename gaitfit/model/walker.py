@@ -32,8 +32,12 @@ Cycle"), with ``phi`` the gait phase in cycles:
   ``-A_sy cos(2 pi phi)``: at left-foot-forward double support (phi = 1/2) the right hip
   is back and the right shoulder forward.
 - pitch (z), positive = the structure tips forward (its top moves forward): shoulders
-  ``A_sz sin^2(2 pi phi)`` ("body lean occurring maximally at each single support"), hips
-  the constant ``A_hz`` ("the consistent tilt of the hips forward").
+  the constant lean ``A_sz`` (Cutting's ``calc_lean`` in Appendix A is a constant,
+  1.875 deg at TIME 300 against Table 2's 2.00; a lean varying as ``A sin^2``, our earlier
+  reading of "body lean occurring maximally at each single support", moves the shoulders
+  forward and back at 2f and breaks Table 1's shoulder x-excursion), hips the constant
+  ``A_hz`` ("the consistent tilt of the hips forward").  docs/conventions.md has the
+  numbers.
 - Table 3 limb rotations, in Table 3's own signs: z positive = the distal end moves
   *backward*, x positive = the distal end moves toward the walker's *left*.  Evidence:
   the right femur is at z = -35 when the right foot is forward (frame 1) and the right arm
@@ -85,7 +89,7 @@ def rotation_angles(params: WalkerParams, phi) -> dict[str, Float[Array, "3"]]:
     s = params.shoulder_rotation_deg
     h = params.hip_rotation_deg
     sn, cs = jnp.sin(_TWO_PI * phi), jnp.cos(_TWO_PI * phi)
-    shoulder = jnp.stack([-s[0] * sn, -s[1] * cs, s[2] * sn**2])
+    shoulder = jnp.stack([-s[0] * sn, -s[1] * cs, s[2] * jnp.ones_like(phi)])
     hip = jnp.stack([h[0] * sn, h[1] * cs, h[2] * jnp.ones_like(phi)])
     return {"shoulder": shoulder, "hip": hip}
 

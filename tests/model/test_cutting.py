@@ -1,13 +1,18 @@
 """Tests of gaitfit.model.cutting: Cutting's walker (McLaughlin 1994, Appendix A).
 
-References outside the module: an imperative, line-by-line transcription of the printed
-C program (``_printed_program`` below), the printed occlusion ``if``s, Table 1 of the
+References outside the module: the printed C program itself, transcribed from the thesis
+into ``data/appendix_a.c`` and compiled with the system C compiler
+(``test_literal_mode_matches_compiled_program``), an imperative, line-by-line Python
+transcription of it (``_printed_program`` below), the printed occlusion ``if``s, Table 1 of the
 thesis, an algebraic conic fit, and central finite differences.  float64 throughout.
 """
 
 from __future__ import annotations
 
 import math
+import shutil
+import subprocess
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -107,7 +112,7 @@ def _printed_program(hip_swing, shoulder_swing, step, cycles=3):
                 FALFO += STEP * 0.02
             X = XINIT - COSI * STEP / 2 + FALFO
             Y = YINIT - BOUNCE * COS2A
-            XHEAD, YHEAD = X + 1.6 * XLEAN + TORSO / 15, Y + 1.6 * YLEAN
+            XHEAD, YHEAD = X + 1.6 * XLEAN + TORSO // 15, Y + 1.6 * YLEAN  # int division
             HX = HEX * COSA
             HY = HEY * SINA - COSFF * COSA
             XHIPR, YHIPR, XHIPL, YHIPL = X + HX, Y + HY, X - HX, Y - HY
@@ -164,6 +169,70 @@ def _printed_program(hip_swing, shoulder_swing, step, cycles=3):
     return np.array(out), np.array(vis)
 
 
+_C_SOURCE = Path(__file__).parent / "data" / "appendix_a.c"
+
+
+@pytest.fixture(scope="module")
+def appendix_a_binary(tmp_path_factory):
+    """The printed Appendix A program, compiled (skips without a C compiler)."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler (gcc/cc) on PATH: apt-get install -y gcc to run this test")
+    exe = tmp_path_factory.mktemp("appendix_a") / "walker"
+    # -w: the program passes float pointers to calc_lean's int parameters, as printed
+    subprocess.run([cc, "-std=gnu89", "-O0", "-w", str(_C_SOURCE), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True, timeout=120)  # fmt: skip
+    return exe
+
+
+def _run_compiled(exe, hip, sh, step):
+    out = subprocess.run(
+        [str(exe)],
+        input=f"{hip} {sh} {step}\n",
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    ).stdout
+    frames, drawn, cur = [], [], None
+    for line in out.splitlines():
+        tok = line.split()
+        if not tok:
+            continue
+        if tok[0] == "F":
+            frames.append([int(tok[1]), int(tok[2])] + [float(v) for v in tok[3:]])
+            cur = []
+            drawn.append(cur)
+        elif tok[0] == "P" and cur is not None:
+            cur.append((float(tok[1]), float(tok[2])))
+    frames = np.array(frames)
+    return frames[:, :2].astype(int), frames[:, 2:].reshape(-1, 13, 2), drawn
+
+
+# exactly representable in float (the program reads them with scanf("%f"))
+@pytest.mark.parametrize("hip,sh", [(1.0, 1.0), (0.25, 4.0), (1.25, 0.25), (0.5, 3.5)])
+def test_literal_mode_matches_compiled_program(appendix_a_binary, hip, sh):
+    """literal=True against the compiled printed program: all 13 joints, 120 frames (3
+    cycles), to float32 precision; the occlusion schedule against what pnt2 draws."""
+    ji, ref, drawn = _run_compiled(appendix_a_binary, hip, sh, 0.4)
+    assert len(ref) == 120 and np.all(np.isfinite(ref))
+    phases = (ji[:, 0] - 1) * 360.0 + ji[:, 1]
+    got = _pos(phases, hip, sh, literal=True)
+    # float32 arithmetic in C against float64 here: ~1e-4 px at 300 px
+    np.testing.assert_allclose(got, ref, rtol=0, atol=2e-3)
+    # the head: TORSO/15 is C integer division (5 px, not 5.667)
+    lean = cutting_constants(hip, sh, literal=True)
+    x_mid = 0.5 * (ref[:, J["r_hip"], 0] + ref[:, J["l_hip"], 0])
+    np.testing.assert_allclose(ref[:, J["head"], 0] - x_mid - 1.6 * float(lean.XLEAN), 5.0,
+                               atol=2e-3)  # fmt: skip
+    vis = cutting_visibility(phases)
+    for k in range(len(ref)):
+        pts = np.array(drawn[k])
+        want = ref[k][vis[k]]
+        assert len(pts) == len(want)
+        np.testing.assert_allclose(np.sort(pts, axis=0), np.sort(want, axis=0), atol=1e-4)
+
+
 @pytest.mark.parametrize("hip,sh", [(1.0, 1.0), (0.5, 4.0), FEMALE])
 def test_literal_mode_matches_printed_program(hip, sh):
     """literal=True reproduces the transcribed C loop at every frame of 3 cycles (1e-9 px)."""
@@ -180,6 +249,7 @@ def test_repaired_differs_from_printed_only_where_repaired():
     got = _pos(GRID, 1.0, 1.0)
     sel = [J[n] for n in ("head", "r_shoulder", "l_shoulder", "r_elbow", "l_elbow")]
     dx = got[:, sel, 0] - ref[:, sel, 0]
+    dx[:, 0] -= 85 / 15 - 85 // 15  # repair 10: the head's TORSO/15 without integer division
     # same x offset for these joints within a frame (RAD and table differences < 0.01 px)
     assert np.abs(dx - dx[:, :1]).max() < 0.01
     # the offset is the FALFO/int repair: at most 0.1 STEP (11 px) over the cycle

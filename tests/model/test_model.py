@@ -210,8 +210,9 @@ def test_table2_presets_are_table2():
         np.testing.assert_allclose(p.hip_rotation_deg, TABLE2[sex]["hip"])
 
 
-@pytest.mark.parametrize("pct", [50, 100, 200, 300, 1000, -50, -100])
+@pytest.mark.parametrize("pct", [50, 100, 200, 300, -50])
 def test_exaggeration_keeps_geometry(pct):
+    f = 1 + pct / 100
     for name in ("1.10-4.00", "0.98-0.25", "1.04-1.00"):
         p = pattern(name)
         e = exaggerate(p, pct)
@@ -220,25 +221,58 @@ def test_exaggeration_keeps_geometry(pct):
             float(p.shoulder_width + p.hip_width)
         )
         tr0, tr1 = float(p.torsion_ratio), float(e.torsion_ratio)
-        if tr0 > 1:
-            assert (tr1 > tr0) == (pct > 0) and tr1 >= 1 - 1e-12
-        elif tr0 < 1:
-            assert (tr1 < tr0) == (pct > 0) and tr1 <= 1 + 1e-12
-        else:
-            assert tr1 == pytest.approx(1.0)
+        # +P % multiplies the sex-typical rotation: r f (masculine), r / f (feminine)
+        expect = tr0 * f if tr0 > 1 else tr0 / f if tr0 < 1 else 1.0
+        assert tr1 == pytest.approx(expect, rel=1e-6)
         x = synthesize(e, fps=30, cycles=1).positions
         assert np.all(np.isfinite(x))
-    with pytest.raises(GaitfitError):
-        exaggerate(pattern("1.10-4.00"), -150)
+    for bad in (-100, -150, float("nan")):
+        with pytest.raises(GaitfitError, match="exaggeration"):
+            exaggerate(pattern("1.10-4.00"), bad)
+
+
+def test_exaggeration_thesis_figures_11_12():
+    # Figure 11 "Motion Pattern 7.62" and Figure 12 "Motion Pattern 0.13": Table 2's male
+    # 6.44/1.69 doubled and female 1.69/6.44 halved, at the thesis's highest level +100 %
+    m = exaggerate(pattern("table2-male"), 100)
+    f = exaggerate(pattern("table2-female"), 100)
+    assert float(m.torsion_ratio) == pytest.approx(7.62, rel=0.005)
+    assert float(f.torsion_ratio) == pytest.approx(0.131, rel=0.005)
+    assert round(float(f.torsion_ratio), 2) == 0.13
+    # the other structure is untouched
+    np.testing.assert_allclose(m.hip_rotation_deg, TABLE2["male"]["hip"], rtol=1e-6)
+    np.testing.assert_allclose(f.shoulder_rotation_deg, TABLE2["female"]["shoulder"], rtol=1e-6)
 
 
 def test_exaggeration_thesis_example():
-    # "increasing the masculine feature of shoulder rotation by 20%": +20 % of the excess
-    p = pattern("1.10-4.00")
-    e = exaggerate(p, 100)
-    sy, hy = float(p.shoulder_rotation_deg[1]), float(p.hip_rotation_deg[1])
-    assert float(e.shoulder_rotation_deg[1]) == pytest.approx(hy + 2 * (sy - hy))
-    assert float(e.hip_rotation_deg[1]) == pytest.approx(hy)
+    # "increasing the masculine feature of shoulder rotation by 20%" (Summary): x 1.2, and
+    # "a 20% increase in the feminine feature of hip rotation": the hip yaw x 1.2
+    m, f = pattern("table2-male"), pattern("table2-female")
+    em, ef = exaggerate(m, 20), exaggerate(f, 20)
+    assert float(em.shoulder_rotation_deg[1]) == pytest.approx(6.44 * 1.2, rel=1e-6)
+    assert float(ef.hip_rotation_deg[1]) == pytest.approx(6.44 * 1.2, rel=1e-6)
+    # "Variations in rotation values translate both proportionately and in real number
+    # values between sexes": the two changes are equal
+    assert float(em.shoulder_rotation_deg[1] - m.shoulder_rotation_deg[1]) == pytest.approx(
+        float(ef.hip_rotation_deg[1] - f.hip_rotation_deg[1]), rel=1e-6
+    )
+
+
+def test_exaggeration_roll_follows_formula2():
+    # Table 2's female shoulder (0.34, 1.69) scaled to the male yaw 6.44 must give the
+    # male roll 1.36 through Formula (2) (both rows come from Formula (2) on Table 1)
+    p = pattern("table2-female").replace(
+        shoulder_rotation_deg=(0.34, 1.69, 2.0), hip_rotation_deg=(0.4, 1.0, 4.0)
+    )
+    e = exaggerate(p, (6.44 / 1.69 - 1) * 100, form=False)
+    assert float(e.shoulder_rotation_deg[1]) == pytest.approx(6.44, rel=1e-6)
+    assert float(e.shoulder_rotation_deg[0]) == pytest.approx(1.36, abs=0.02)
+    # and the hips: the male hip (0.43, 1.69) scaled to 6.44 gives the female 1.69 roll
+    q = pattern("table2-male").replace(
+        shoulder_rotation_deg=(0.3, 1.0, 2.0), hip_rotation_deg=(0.43, 1.69, 4.0)
+    )
+    e = exaggerate(q, (6.44 / 1.69 - 1) * 100, form=False)
+    assert float(e.hip_rotation_deg[0]) == pytest.approx(1.69, abs=0.03)
 
 
 def test_cutting_torsion_grows_with_twist():
