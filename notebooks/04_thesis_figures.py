@@ -24,6 +24,7 @@
 # - **Figure 3**: centers of moment and gravity.
 # - **Figure 6**: measuring shoulder excursion (Table 1's excursion ellipses).
 # - **Table 4**: the nine patterns side by side.
+# - **Figures 9–13**: the motion patterns on the five actor models (`gaitfit.stimuli`).
 
 # %%
 import jax
@@ -195,3 +196,54 @@ for name in PATTERNS:
     assert abs(float(p.torsion_ratio) - r_) < 1e-12
     assert abs(float(p.cm) - q_ / (1 + q_)) < 1e-12
     print(f"{name:10s} {PATTERN_DESCRIPTIONS[name]:36s} Cm {100 * float(p.cm):.1f} %")
+
+# %% [markdown]
+# ## Figures 9–13 — the motion patterns on the five actor models
+#
+# "Figure 9. Pattern 1.04-1.00 on Actor Model 1" (point lights), "Figure 10. Motion
+# Pattern 4.00 on Actor Model 2" (the male figure), "Figure 11. Motion Pattern 7.62 on
+# Actor Model 3" (the flour sack), "Figure 12. Motion Pattern 0.13 on Actor Model 4" (the
+# tea pot), "Figure 13. Motion Pattern 1.00 on Actor Model 5" (the broom), each shown at
+# frames 8, 15, 22 and 29 of the 36-frame loop, seen by the thesis's observer at 45° to
+# the right front.  7.62 and 0.13 are Table 2's 3.81 and 0.262 at +100 % exaggeration
+# (`gaitfit.model.patterns.exaggerate`: the sex-typical rotation doubled); 4.00 is Table
+# 4's name for Table 2's 3.81.  The conditions come from `gaitfit.stimuli.conditions`.
+
+# %%
+import os
+from pathlib import Path
+
+from gaitfit.stimuli import render_actor
+from gaitfit.stimuli.conditions import condition_params
+
+FIGS = [  # figure, actor, condition, level, the caption's number
+    (9, "points", "androgynous", 0, 1.00),
+    (10, "figure", "masculine_motion", 0, 4.00),
+    (11, "sack", "masculine_motion", 100, 7.62),
+    (12, "teapot", "feminine_motion", 100, 0.13),
+    (13, "broom", "androgynous", 0, 1.00),
+]
+FRAMES = (8, 15, 22, 29)  # 1-based, as printed
+times36 = np.arange(36) / 30.0
+rows = []
+for fig_no, actor, cond, level, caption in FIGS:
+    wp = condition_params(cond, level)
+    tr_ = float(wp.torsion_ratio)
+    # the caption's number, to its printed precision (4.00 is Table 4's rounding of 3.81)
+    assert abs(tr_ - caption) < (0.2 if fig_no == 10 else 0.01), (fig_no, tr_)
+    frames = render_actor(wp, actor=actor, size=(240, 270), times=times36)
+    assert np.array_equal(frames[0], frames[35])  # the loop closes
+    rows.append(np.concatenate([frames[k - 1] for k in FRAMES], axis=1))
+    print(f"Figure {fig_no}: {actor:7s} {cond:18s} +{level:3d} %  torsion ratio {tr_:.3f}")
+grid = np.concatenate(rows, axis=0)
+
+fig, ax = plt.subplots(figsize=(8, 11))
+ax.imshow(grid, cmap="gray", vmin=0, vmax=255)
+ax.set_xticks([120 + 240 * i for i in range(4)], [f"Frame {k}" for k in FRAMES])
+ax.set_yticks([135 + 270 * i for i in range(5)],
+              [f"Fig. {f[0]}\n{f[1]}" for f in FIGS])  # fmt: skip
+plt.show()
+if os.environ.get("GAITFIT_WRITE_DOCS"):  # scripts write docs/; test runs do not
+    from skimage.io import imsave
+
+    imsave(Path("..") / "docs" / "figures_9_13.png", grid, check_contrast=False)

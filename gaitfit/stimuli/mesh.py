@@ -287,7 +287,7 @@ def _tessellate(patches, cps, n):
     for pi, idx in enumerate(patches):
         P = cps[idx].reshape(4, 4, 3)
         grid = np.einsum("ai,bj,ijk->abk", bern, bern, P).reshape(-1, 3)
-        base = len(verts) * 0 + sum(len(v) for v in verts)
+        base = sum(len(v) for v in verts)
         verts.append(grid)
         for a in range(n):
             for b in range(n):
