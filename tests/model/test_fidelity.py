@@ -169,3 +169,7 @@ def test_cutting_torsion_index_larger_for_female_and_why():
     s = TABLE1_SETTINGS["male"]
     more = cutting_trajectory(s["hip_swing"], 2 * s["shoulder_swing"], phase_step_deg=1)
     assert I.cutting_torsion_index(more) > vals["female"]
+    # the 3D patterns (equal total yaw) order the same way: hips twisting more, larger index
+    idx = {n: I.cutting_torsion_index(synthesize(pattern(n), fps=60)) for n in ("1.04-4.00",
+           "1.04-1.00", "1.04-0.25")}  # fmt: skip
+    assert idx["1.04-4.00"] < idx["1.04-1.00"] < idx["1.04-0.25"]
