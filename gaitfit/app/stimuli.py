@@ -26,7 +26,7 @@ from ..core.params import FRAMES_PER_CYCLE
 from ..errors import GaitfitError
 from ..io.atomic import atomic_path
 
-__all__ = ["MANIFEST_COLUMNS", "write_stimuli", "parse_size", "parse_levels"]
+__all__ = ["MANIFEST_COLUMNS", "write_stimuli", "render_actor_file", "parse_size", "parse_levels"]
 
 MANIFEST_COLUMNS = ("actor", "condition", "level", "torsion_ratio", "cm", "shoulder_hip_ratio",
                     "file")  # fmt: skip
@@ -169,3 +169,67 @@ def write_stimuli(
     with atomic_path(out / "manifest.csv") as tmp:
         tmp.write_text(buf.getvalue())
     return rows
+
+
+def _fill_gaps(pos: np.ndarray) -> tuple[np.ndarray, int]:
+    """Linear interpolation over time of missing samples (ends held); count filled."""
+    out = pos.copy()
+    t = np.arange(pos.shape[0])
+    filled = 0
+    for j in range(pos.shape[1]):
+        for k in range(pos.shape[2]):
+            y = pos[:, j, k]
+            ok = np.isfinite(y)
+            if ok.all():
+                continue
+            if ok.sum() < 2:
+                raise GaitfitError(
+                    f"joint {j} is missing in almost every frame; an actor needs all 13 joints"
+                )
+            out[:, j, k] = np.interp(t, t[ok], y[ok])
+            filled += int((~ok).sum())
+    return out, filled
+
+
+def render_actor_file(
+    traj,
+    out,
+    *,
+    actor: str = "figure",
+    azimuth: float = 45.0,
+    elevation: float = 0.0,
+    size="640x480",
+    projection: str = "orthographic",
+    control: str | None = None,
+    mask_dots: int = 13,
+    seed: int = 0,
+) -> dict:
+    """``gaitfit render TRAJ --actor ... [--scramble | --invert | --mask-dots N]``: render a
+    3D trajectory file (any reader, any orientation and units) with an actor model to the
+    video ``out`` and its ``<stem>.truth.json``; returns the truth dict.  Gaps (missing
+    samples) are filled by linear interpolation over time and counted in the truth."""
+    from .. import io
+    from ..core.trajectory import Trajectory
+    from ..model.camera import Camera
+    from ..stimuli.actors import render_actor
+    from ..stimuli.video import CODECS, write_video
+
+    out = Path(out)
+    if out.suffix.lower() not in CODECS:
+        raise GaitfitError(f"{out}: write the video as .mkv, .avi or .mp4")
+    wh = parse_size(size)
+    tr = traj if isinstance(traj, Trajectory) else io.read_trajectory(traj)
+    if tr.dim != 3:
+        raise GaitfitError(f"{traj}: an actor needs a 3D trajectory, this one is 2D")
+    pos, filled = _fill_gaps(np.asarray(tr.canonical().positions, float))
+    cam = Camera(azimuth_deg=float(azimuth), elevation_deg=float(elevation), image_size=wh,
+                 projection=projection)  # fmt: skip
+    frames, rtruth = render_actor(pos, cam, actor=actor, fps=float(tr.fps), control=control,
+                                  mask_dots=mask_dots, seed=seed, return_truth=True)  # fmt: skip
+    truth = {"input": str(traj) if not isinstance(traj, Trajectory) else None,
+             "frames": int(frames.shape[0]), "fps": float(tr.fps), "filled_samples": filled,
+             **rtruth}  # fmt: skip
+    write_video(frames, out, fps=float(tr.fps))
+    with atomic_path(out.with_name(out.stem + ".truth.json")) as tmp:
+        tmp.write_text(json.dumps(truth, indent=1))
+    return truth

@@ -101,3 +101,27 @@ def test_out_is_a_file(tmp_path):
     f.write_text("x")
     with pytest.raises(GaitfitError, match="is a file"):
         write_stimuli(f)
+
+
+def test_render_actor_file_from_a_csv(tmp_path):
+    from gaitfit import io
+    from gaitfit.app.stimuli import render_actor_file
+    from gaitfit.model.patterns import pattern
+    from gaitfit.model.walker import synthesize
+
+    tr = synthesize(pattern("0.98-0.25", torso_length=500.0), fps=30, cycles=1, units="mm")
+    pos = tr.positions.copy()
+    pos[3:5, 2] = np.nan  # a gap in the left shoulder
+    src = tmp_path / "walker.csv"
+    io.write_trajectory(src, tr.with_positions(pos))
+    out = tmp_path / "walker_teapot.mkv"
+    truth = render_actor_file(src, out, actor="teapot", size="64x48", control="inverted")
+    assert truth["filled_samples"] == 6 and truth["control"] == "inverted"
+    fr = read_video(out)
+    assert fr.shape == (35, 48, 64) and (fr > 0).any()
+    assert json.loads((tmp_path / "walker_teapot.truth.json").read_text())["actor"] == "teapot"
+    with pytest.raises(GaitfitError, match="mkv"):
+        render_actor_file(src, tmp_path / "x.gif")
+    with pytest.raises(GaitfitError, match="point lights"):
+        render_actor_file(src, tmp_path / "y.mkv", actor="broom", control="masked")
+    assert not (tmp_path / "y.mkv").exists()
