@@ -180,7 +180,7 @@ def _blend(upper, lower, y_lo, y_hi):
     return lambda y, t, p: (upper, lower, float(_smooth((y - y_lo) / max(y_hi - y_lo, 1e-9))))
 
 
-def _limb(bld, d, side, upper, lower, top_bone, r, albedo, n_around=10):
+def _limb(bld, d, side, upper, lower, top_bone, r, albedo, n_around=12):
     """Two tapered tubes along a hanging limb; the top ring is shared with ``top_bone``
     and the middle joint ring with both segments (weighted vertices)."""
     o = bind_origins(d)
@@ -225,7 +225,7 @@ def figure_mesh(d: dict) -> Mesh:
         (ts + 0.06, 0.0, 0.0, 0.10, s / 2 - 0.02),
         (ts + 0.11, 0.0, 0.0, 0.07, 0.10),
     ]
-    _tube(bld, rings, _blend(sh, hp, -th * 0.6, ts * 0.8), 0.85, n_around=16, power=2.4)
+    _tube(bld, rings, _blend(sh, hp, -th * 0.6, ts * 0.8), 0.85, n_around=24, power=2.4)
     head_y = ts + d["head"]
     _tube(bld, [(ts + 0.08, 0.0, 0.0, 0.06, 0.065), (head_y - 0.12, 0.02, 0.0, 0.055, 0.06)],
           _rigid(sh), 0.8, n_around=8)  # fmt: skip
@@ -298,7 +298,7 @@ def _tessellate(patches, cps, n):
     return np.concatenate(verts), np.array(faces), np.array(part)
 
 
-def teapot_mesh(d: dict, *, n: int = 4) -> Mesh:
+def teapot_mesh(d: dict, *, n: int = 6) -> Mesh:
     """Actor Model 4, the tea pot: Newell's 32 Bezier patches tessellated ``n x n``; the
     body rides the torso circles (lower part the hips, upper part and lid the shoulders,
     weighted by height), the spout (raised, "one hand in the air") is rigid to the

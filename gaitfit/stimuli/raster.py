@@ -4,8 +4,8 @@ Image conventions are the camera's (:mod:`gaitfit.model.camera`): x to the right
 pixels, the centre of the top-left pixel at (0, 0); a pixel is covered when its centre is
 inside the triangle (as :func:`skimage.draw.polygon` decides, which the tests compare).
 
-All triangles of a frame are rasterised at once: every triangle's bounding box is
-expanded into candidate pixels, the barycentric coordinates decide coverage, depth is
+All triangles of a frame are rasterised at once, by scanlines: every triangle's pixel rows,
+on each row the span between its edges (so no pixel outside a triangle is visited), depth
 interpolated linearly in screen space, and the nearest fragment per pixel wins
 (``np.minimum.at`` into a z-buffer).  Shading is flat per face and two-sided:
 ``I = albedo * (ambient + (1 - ambient) max(0, n . l))`` with ``n`` the face normal turned
@@ -95,37 +95,45 @@ def rasterize(
     x1, y1 = tri[:, 1, 0], tri[:, 1, 1]
     x2, y2 = tri[:, 2, 0], tri[:, 2, 1]
     den = (y1 - y2) * (x0 - x2) + (x2 - x1) * (y0 - y2)
-    xmin = np.maximum(np.ceil(tri[..., 0].min(1)), 0).astype(np.int64)
-    xmax = np.minimum(np.floor(tri[..., 0].max(1)), w - 1).astype(np.int64)
     ymin = np.maximum(np.ceil(tri[..., 1].min(1)), 0).astype(np.int64)
     ymax = np.minimum(np.floor(tri[..., 1].max(1)), h - 1).astype(np.int64)
-    bw, bh = xmax - xmin + 1, ymax - ymin + 1
-    keep = ok & (np.abs(den) > 1e-12) & (bw > 0) & (bh > 0)
+    bh = ymax - ymin + 1
+    keep = ok & (np.abs(den) > 1e-12) & (bh > 0)
+    keep &= (tri[..., 0].max(1) >= 0) & (tri[..., 0].min(1) <= w - 1)
     if not np.any(keep):
         return out
-    idx = np.nonzero(keep)[0]
-    cnt = (bw * bh)[idx]
-    fi = np.repeat(idx, cnt)
-    start = np.repeat(np.cumsum(cnt) - cnt, cnt)
-    off = np.arange(fi.size) - start
-    bwf = bw[fi]
-    px = xmin[fi] + off % bwf
-    py = ymin[fi] + off // bwf
+    # depth as a plane over the screen: z = cz + gx x + gy y (from the barycentrics)
     inv = np.zeros_like(den)
     np.divide(1.0, den, out=inv, where=keep)
-    a0 = ((y1 - y2) * inv)[fi]
-    b0 = ((x2 - x1) * inv)[fi]
-    a1 = ((y2 - y0) * inv)[fi]
-    b1 = ((x0 - x2) * inv)[fi]
-    dx = px - x2[fi]
-    dy = py - y2[fi]
-    l0 = a0 * dx + b0 * dy
-    l1 = a1 * dx + b1 * dy
-    l2 = 1.0 - l0 - l1
-    eps = -1e-9
-    inside = (l0 >= eps) & (l1 >= eps) & (l2 >= eps)
-    fi, px, py = fi[inside], px[inside], py[inside]
-    zz = l0[inside] * tz[fi, 0] + l1[inside] * tz[fi, 1] + l2[inside] * tz[fi, 2]
+    dz0, dz1 = tz[:, 0] - tz[:, 2], tz[:, 1] - tz[:, 2]
+    gx = ((y1 - y2) * dz0 + (y2 - y0) * dz1) * inv
+    gy = ((x2 - x1) * dz0 + (x0 - x2) * dz1) * inv
+    cz = tz[:, 2] - gx * x2 - gy * y2
+    # scanlines: each triangle's rows, and on each row the span between its edges
+    idx = np.nonzero(keep)[0]
+    cnt = bh[idx]
+    ti = np.repeat(idx, cnt)
+    ry = (ymin[ti] + np.arange(ti.size) - np.repeat(np.cumsum(cnt) - cnt, cnt)).astype(float)
+    xl = np.full(ti.size, np.inf)
+    xr = np.full(ti.size, -np.inf)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        ya, yb = tri[ti, a, 1], tri[ti, b, 1]
+        xa, xb = tri[ti, a, 0], tri[ti, b, 0]
+        lo, hi = np.minimum(ya, yb), np.maximum(ya, yb)
+        on = (ry >= lo) & (ry <= hi) & (hi > lo)
+        dy = np.where(on, yb - ya, 1.0)
+        x = xa + (ry - ya) * (xb - xa) / dy
+        xl = np.where(on, np.minimum(xl, x), xl)
+        xr = np.where(on, np.maximum(xr, x), xr)
+    xs = np.maximum(np.ceil(xl - 1e-9), 0)
+    xe = np.minimum(np.floor(xr + 1e-9), w - 1)
+    n = np.where(np.isfinite(xs) & np.isfinite(xe), xe - xs + 1, 0).clip(0).astype(np.int64)
+    sel = n > 0
+    ti, ry, xs, n = ti[sel], ry[sel], xs[sel].astype(np.int64), n[sel]
+    fi = np.repeat(ti, n)
+    px = np.repeat(xs, n) + (np.arange(fi.size) - np.repeat(np.cumsum(n) - n, n))
+    py = np.repeat(ry.astype(np.int64), n)
+    zz = cz[fi] + gx[fi] * px + gy[fi] * py
     pix = py * w + px
     np.minimum.at(zbuf, pix, zz)
     win = zz <= zbuf[pix]
