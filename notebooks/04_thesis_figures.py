@@ -150,24 +150,28 @@ for sex in ("male", "female"):
         area = 0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1])  # > 0: counter-clockwise
         print(f"{sex} {part}: x {half[0]:.4f} (Table 1 {ref[part]['x']:.4f}), "
               f"y {half[1]:.4f} (Table 1 {ref[part]['y']:.4f}), area {area:+.2e}")  # fmt: skip
-        assert abs(half[0] / ref[part]["x"] - 1) < 0.08 or (sex, part) == ("female", "shoulder")
+        assert abs(half[0] / ref[part]["x"] - 1) < 0.08
         assert abs(half[1] / ref[part]["y"] - 1) < 0.06
         assert area > 0
 
 # %% [markdown]
-# The one exception above is the female shoulder's x-excursion (0.0155 against Table 1's
-# 0.012): at 1.69° of yaw the shoulders' constant 2° forward lean (pitch, `sin²`) adds a
-# forward sway of the same size, which Cutting's 2D table leaves out.  Without the
-# pitch it is 0.0117 (checked here), so the yaw itself matches Table 1.  Formula (2)
-# maps Table 1 to Table 2 within 0.01°:
+# The female shoulder's x-excursion used to be the exception (0.0155 against Table 1's
+# 0.012, 29 % over): the shoulder lean then varied as `A sin²`, a forward sway of the same
+# size as the female shoulder's whole excursion.  The lean is now constant, as Cutting's
+# `calc_lean` (docs/conventions.md, "Fidelity decisions"), and the pitch no longer
+# changes the excursion at all (checked here).  Formula (2) maps Table 1 to Table 2
+# within 0.01°:
 
 # %%
 p = pattern("table2-female")
 flat = p.replace(shoulder_rotation_deg=(*np.asarray(p.shoulder_rotation_deg)[:2], 0.0))
 b = np.asarray(jax.vmap(lambda f: body_joints(flat, f))(phis))
 half_x = np.ptp(b[:, J["r_shoulder"], 0]) / 2
-print(f"female shoulder x-excursion without pitch: {half_x:.4f}")
+b_lean = np.asarray(jax.vmap(lambda f: body_joints(p, f))(phis))
+half_lean = np.ptp(b_lean[:, J["r_shoulder"], 0]) / 2
+print(f"female shoulder x-excursion: {half_lean:.4f} with the lean, {half_x:.4f} without")
 assert abs(half_x / table1_excursions(1.2, "female")["shoulder"]["x"] - 1) < 0.08
+assert abs(half_lean - half_x) < 2e-4
 for sex in ("male", "female"):
     t2 = table2_from_table1(sex)
     for part in ("shoulder", "hip"):

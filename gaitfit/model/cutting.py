@@ -538,7 +538,7 @@ def cutting_positions(
         step: step size as a fraction of the figure's height (typically 0.4).
         torso: ``TORSO`` in px (85).
         time: ``TIME`` (integer >= 150; 300 modal): sets ``DELAY`` and the lean.
-        literal: reproduce the printed program's defects (module docstring, repairs 1-8);
+        literal: reproduce the printed program's defects (module docstring, repairs 1-10);
             phase-dependent quantities then follow its 9-degree frames and integer tables.
         xinit, yinit: ``XINIT``, ``YINIT``: mid-hip screen origin (repair 8; 0 as run).
 
