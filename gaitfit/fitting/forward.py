@@ -89,7 +89,7 @@ def frame_z(theta, data: FitData, dim: int):
     sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
     rs, rh = jnp.deg2rad(theta["rot_s"]), jnp.deg2rad(theta["rot_h"])
     # time courses of model.rotation_angles (kept in step with it by tests/test_fit.py)
-    sh = jnp.stack([-rs[0] * sn, -rs[1] * cs, rs[2] * sn**2], -1)
+    sh = jnp.stack([-rs[0] * sn, -rs[1] * cs, rs[2] * jnp.ones_like(phi)], -1)
     hp = jnp.stack([rh[0] * sn, rh[1] * cs, rh[2] * jnp.ones_like(phi)], -1)
     c = theta["limb"]
     k_max = (c.shape[-1] - 1) // 2
@@ -157,7 +157,7 @@ def dz_dphi(theta, data: FitData, nz: int):
     rs, rh = theta["rot_s"], theta["rot_h"]
     dz = jnp.zeros((t.shape[0], nz))
     dz = dz.at[:, Z.SHOULDER].set(
-        _D2R * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, rs[2] * 2 * sn * dsn], -1)
+        _D2R * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, 0.0 * dsn], -1)
     )
     dz = dz.at[:, Z.HIP.start : Z.HIP.start + 2].set(
         _D2R * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1)

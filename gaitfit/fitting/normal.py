@@ -101,7 +101,7 @@ def param_groups(theta, data: FitData, zlive=None):
     sc = [
         ("rot_s", 0, sh, -_D2R * sn),
         ("rot_s", 1, sh + 1, -_D2R * cs),
-        ("rot_s", 2, sh + 2, _D2R * sn**2),
+        ("rot_s", 2, sh + 2, _D2R * one),
         ("rot_h", 0, hp, _D2R * sn),
         ("rot_h", 1, hp + 1, _D2R * cs),
         ("rot_h", 2, hp + 2, _D2R * one),

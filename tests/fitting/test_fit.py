@@ -286,7 +286,8 @@ def test_side_view_confound_is_reported_not_hidden():
         e = res.indices[k]
         truth = float(getattr(p, k))
         if e["value"] is None:
-            assert any(k.replace("_", " ")[:8] in w for w in warning_texts(res))
+            name = {"cm": "center of moment"}.get(k, k.replace("_", " "))
+            assert any(name[:8] in w for w in warning_texts(res)), (k, warning_texts(res))
         else:
             assert abs(e["value"] - truth) < 3 * e["stderr"], (k, e, truth)
             assert e["stderr"] > 3 * oblique.indices[k]["stderr"], (k, e)
