@@ -156,9 +156,7 @@ def dz_dphi(theta, data: FitData, nz: int):
     dsn, dcs = TWO_PI * cs, -TWO_PI * sn
     rs, rh = theta["rot_s"], theta["rot_h"]
     dz = jnp.zeros((t.shape[0], nz))
-    dz = dz.at[:, Z.SHOULDER].set(
-        _D2R * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, 0.0 * dsn], -1)
-    )
+    dz = dz.at[:, Z.SHOULDER].set(_D2R * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, 0.0 * dsn], -1))
     dz = dz.at[:, Z.HIP.start : Z.HIP.start + 2].set(
         _D2R * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1)
     )

@@ -59,7 +59,9 @@ def predict_and_jac(theta, data: FitData):
     blocks["rot_h"] = (
         d2r * Jz[..., Z.HIP] * jnp.stack([sn, cs, jnp.ones_like(sn)], -1)[:, None, None, :]
     )
-    blocks["rot_s"] = d2r * Jz[..., Z.SHOULDER] * jnp.stack([-sn, -cs, jnp.ones_like(sn)], -1)[:, None, None, :]
+    blocks["rot_s"] = (
+        d2r * Jz[..., Z.SHOULDER] * jnp.stack([-sn, -cs, jnp.ones_like(sn)], -1)[:, None, None, :]
+    )
     if dim == 3:
         blocks["heading"] = Jz[..., Z3.HEADING][..., None] * B[:, None, None, :]
         blocks["tilt"] = Jz[..., Z3.TILT]
