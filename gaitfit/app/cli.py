@@ -140,7 +140,37 @@ gaitfit render walker.csv --azimuth 0 --elevation 10 --size 640x480 --noise 3 --
     r.add_argument(
         "--size", default="640x480", metavar="WxH", help="image size in pixels (default 640x480)"
     )
-    # what is drawn (the place for --actor and its options)
+    r.add_argument(
+        "--scale",
+        type=_positive,
+        default=None,
+        metavar="PX",
+        help="pixels per data unit (default: automatic: the walker's torso at 100 px, "
+        "shrunk to fit the image)",
+    )
+    _add_map_option(r)
+    # what is drawn
+    r.add_argument(
+        "--actor",
+        choices=["points", "figure", "sack", "teapot", "broom"],
+        default="points",
+        help="what the motion drives: point lights (default), the skinned male figure, the "
+        "flour sack, the Utah tea pot or the broom (the thesis's actor models)",
+    )
+    control = r.add_mutually_exclusive_group()
+    control.add_argument(
+        "--scramble",
+        action="store_true",
+        help="control display: each dot keeps its motion, started at a random place",
+    )
+    control.add_argument("--invert", action="store_true", help="control display: upside down")
+    control.add_argument(
+        "--mask-dots",
+        type=int,
+        default=None,
+        metavar="N",
+        help="control display: N extra dots moving like the walker's own, at random offsets",
+    )
     r.add_argument(
         "--dot-sigma",
         type=_finite,
@@ -181,12 +211,77 @@ gaitfit track walker.avi --out tracks.csv
 """,
     )
     t.add_argument("video", help="point-light video (.avi .mp4 .mkv)")
+    _add_facing_option(t)
     t.add_argument(
         "--out",
         required=True,
         metavar="TRACKS.csv",
         help="tracked joints in image coordinates (.csv or .npz)",
     )
+
+
+def _add_map_option(p) -> None:
+    p.add_argument(
+        "--map",
+        default=None,
+        metavar="FILE.json",
+        help="marker mapping for .c3d/.trc input: a JSON object joint -> marker name or list "
+        "of names to average (default: recognise CMU, Plug-in Gait and OpenSim sets)",
+    )
+
+
+def _add_facing_option(p) -> None:
+    p.add_argument(
+        "--facing",
+        choices=["toward", "away"],
+        default=None,
+        help="which way the walker faces the camera, when occlusion cannot tell left from "
+        "right (default: occlusion if significant, else toward)",
+    )
+
+
+def _add_stimuli(sub) -> None:
+    s = _add_command(
+        sub,
+        "stimuli",
+        "write the thesis's condition set as videos, truth JSONs and manifest.csv",
+        """
+gaitfit stimuli --out stimuli/
+gaitfit stimuli --out small/ --levels 0,100 --size 320x240 --cycles 2 --azimuth 30
+gaitfit stimuli --out all/ --controls scrambled,inverted,masked --mask-dots 13
+""",
+    )
+    s.add_argument("--out", required=True, metavar="DIR", help="output folder (resumes a run)")
+    s.add_argument(
+        "--levels",
+        default="0,50,100",
+        metavar="PCTS",
+        help="exaggeration levels in percent (default 0,50,100: average, exaggerated, "
+        "highly exaggerated)",
+    )
+    s.add_argument(
+        "--size", default="640x480", metavar="WxH", help="image size in pixels (default 640x480)"
+    )
+    s.add_argument(
+        "--cycles", type=int, default=1, help="walk cycles per video, 36-frame loops (default 1)"
+    )
+    s.add_argument(
+        "--azimuth", type=_finite, default=45.0, metavar="DEG", help="view azimuth (default 45)"
+    )
+    s.add_argument(
+        "--elevation", type=_finite, default=0.0, metavar="DEG", help="view elevation (default 0)"
+    )
+    s.add_argument(
+        "--controls",
+        default="",
+        metavar="LIST",
+        help="also write the point-light conditions as control displays: any of "
+        "scrambled,inverted,masked (default none)",
+    )
+    s.add_argument(
+        "--mask-dots", type=int, default=13, metavar="N", help="extra dots of the masked control"
+    )
+    s.add_argument("--seed", type=int, default=0, help="random seed of the controls (default 0)")
 
 
 def _add_analyze(sub) -> None:
@@ -395,7 +490,6 @@ def truth_dict(params, *, pattern_name=None, exaggerate=0.0) -> dict:
 
 
 def _cmd_render(args) -> int:
-    from .. import io
     from ..model.camera import Camera
     from ..video.render import render_video
 
@@ -403,9 +497,37 @@ def _cmd_render(args) -> int:
         w, h = (int(v) for v in args.size.lower().split("x"))
     except ValueError:
         raise GaitfitError(f"--size must look like 640x480, got {args.size!r}") from None
-    traj = io.read_trajectory(args.traj)
+    traj = read_input_trajectory(args.traj, mapping=args.map)
     if traj.dim != 3:
         raise GaitfitError(f"{args.traj}: render needs a 3D trajectory, this one is 2D")
+    control = (
+        "scrambled"
+        if args.scramble
+        else "inverted"
+        if args.invert
+        else "masked"
+        if args.mask_dots is not None
+        else None
+    )
+    if args.actor != "points" or control is not None:
+        from .stimuli import render_actor_file
+
+        if args.mask_dots is not None and args.mask_dots < 1:
+            raise GaitfitError(f"--mask-dots must be at least 1, got {args.mask_dots}")
+        render_actor_file(
+            traj,
+            args.out,
+            actor=args.actor,
+            azimuth=args.azimuth,
+            elevation=args.elevation,
+            size=args.size,
+            projection=args.projection,
+            control=control,
+            mask_dots=args.mask_dots or 13,
+            seed=args.seed,
+        )
+        print(f"wrote {args.out}")
+        return 0
     cam = Camera(
         azimuth_deg=args.azimuth,
         elevation_deg=args.elevation,
@@ -421,6 +543,7 @@ def _cmd_render(args) -> int:
         occlusion=args.occlusion,
         mask=args.mask,
         seed=args.seed,
+        scale=args.scale,
     )
     print(f"wrote {args.out}")
     return 0
@@ -433,10 +556,40 @@ def _cmd_track(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in io.WRITERS:
         raise GaitfitError(f"{out}: tracks are written as .csv or .npz")
-    traj = track_video(args.video)
+    traj = track_video(args.video, facing=args.facing)
     io.write_trajectory(out, traj)
     print(f"wrote {out} ({traj.n_frames} frames)")
     return 0
+
+
+def _cmd_stimuli(args) -> int:
+    from .stimuli import write_stimuli
+
+    controls = [c.strip() for c in args.controls.split(",") if c.strip()]
+    rows = write_stimuli(
+        args.out,
+        levels=args.levels,
+        size=args.size,
+        cycles=args.cycles,
+        azimuth=args.azimuth,
+        elevation=args.elevation,
+        controls=controls,
+        mask_dots=args.mask_dots,
+        seed=args.seed,
+    )
+    print(f"wrote {len(rows)} conditions to {args.out} (manifest.csv)")
+    return 0
+
+
+def read_input_trajectory(path, *, mapping=None):
+    """Read a trajectory file for a command; ``mapping`` (``--map``) applies to markers."""
+    from .. import io
+
+    if mapping is None:
+        return io.read_trajectory(path)
+    if Path(path).suffix.lower() not in (".c3d", ".trc"):
+        raise GaitfitError(f"{path}: --map applies to marker files (.c3d, .trc)")
+    return io.read_trajectory(path, mapping=str(mapping))
 
 
 def _write_json_outputs(results: list[dict], json_dest, jsonl_dest) -> None:
@@ -537,6 +690,7 @@ _SUBCOMMANDS = {
     "roundtrip": (_add_roundtrip, _cmd_roundtrip),
     "report": (_add_report, _cmd_report),
     "batch": (_add_batch, _cmd_batch),
+    "stimuli": (_add_stimuli, _cmd_stimuli),
 }
 
 

@@ -252,7 +252,7 @@ def placement(traj3d: Trajectory, camera: Camera, *, scale=None, follow: bool = 
         if not (np.isfinite(torso) and torso > 0):
             raise GaitfitError(
                 "cannot measure the torso (shoulders and hips missing) to scale the walker; "
-                "pass scale= (pixels per data unit)"
+                "pass --scale PX (scale= in Python: pixels per data unit)"
             )
         factor = 1.0 / torso
         if follow:  # keep the followed figure within 90 % of the image
@@ -412,7 +412,7 @@ def render_truth(
     if not inside.any():
         raise GaitfitError(
             f"nothing would be on screen: no joint of any frame lands in the {w}x{h} image "
-            f"(data in {traj3d.units!r} units); pass scale= (pixels per data unit), a larger "
+            f"(data in {traj3d.units!r} units); pass --scale PX (scale= in Python: pixels per data unit), a larger "
             "image size, or follow the walker"
         )
     vis &= inside
