@@ -26,12 +26,11 @@ Angles (degrees; signs as :mod:`gaitfit.model`) of the line ``v`` = right minus 
 
 - yaw (y), > 0 right side forward: ``atan2(v . f, v . r)``;
 - roll (x), > 0 right side up: the elevation ``asin(v . up / |v|)``;
-- pitch (z), shoulders only: the sagittal tilt of the torso line (shoulder midpoint minus
-  hip midpoint, > 0 top forward); the shoulders' peak lean is ``2 x`` its twice-per-cycle
-  harmonic amplitude divided by ``Cm`` (in the thesis's model the shoulder structure
-  pivots about Cm, a fraction ``Cm`` of the torso below the shoulders, and its pitch is
-  ``A sin^2``).  The hips' constant tilt cannot be told apart from the whole trunk's
-  lean without the model: not measured (null).
+- pitch (z): not measured (null).  The thesis's shoulder lean is constant (Cutting's
+  ``calc_lean``, docs/conventions.md) and so is its hip tilt; a constant tilt of either
+  torso circle cannot be told apart from the whole trunk's lean without the model.  The
+  series ``torso_tilt`` (the sagittal tilt of the torso line, shoulder midpoint minus hip
+  midpoint, > 0 top forward) is still returned by :func:`direct_series`.
 
 Each angle series is fitted by least squares with a polynomial trend in time (degree
 ``min(3, cycles // 2)``) and harmonics 1-2 of the gait frequency; the amplitude is
@@ -398,13 +397,6 @@ def _estimates(ser, times, period_s, trend_deg, widths, w):
     hw = np.average(h[ok_h], weights=w[ok_h]) if ok_h.any() else np.nan
     est["cm"] = sw / (sw + hw)
     est["shr"] = sw / hw
-    try:
-        tilt = harmonic_amplitude(
-            times, ser["torso_tilt"], period_s, trend_deg=trend_deg, weights=w
-        )
-        est["shoulder_z"] = 2.0 * tilt["amp2"] / est["cm"]
-    except GaitfitError:
-        est["shoulder_z"] = np.nan
     est["torsion"] = est["shoulder_y"] / est["hip_y"] if est["hip_y"] > 0 else np.nan
     return est
 
@@ -518,7 +510,7 @@ def direct_indices(
         "shoulder_rotation_deg": {
             "x": ent("shoulder_x", sh_null),
             "y": ent("shoulder_y", sh_null),
-            "z": ent("shoulder_z", sh_null or hip_null),
+            "z": _entry(None),
         },
         "hip_rotation_deg": {
             "x": ent("hip_x", hip_null),

@@ -54,6 +54,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--check", action="store_true", help="compare with the file, write nothing")
     a = ap.parse_args(argv)
+    from gaitfit import runtime
+
+    runtime.enable_float64()  # the shipped coefficients are float64 (as the tests compute them)
     coef = template_coefficients()
     if a.check:
         shipped = np.load(a.out)["coef"]

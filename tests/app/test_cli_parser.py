@@ -9,7 +9,7 @@ import pytest
 
 from gaitfit.app.cli import build_parser, main
 
-COMMANDS = ("synth", "render", "track", "analyze", "roundtrip", "report", "batch")
+COMMANDS = ("synth", "render", "track", "analyze", "roundtrip", "report", "batch", "stimuli")
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

@@ -73,8 +73,8 @@ def _check_exact(d, P, *, tol_deg=0.1):
     assert abs(d["cm"]["value"] - float(P.cm)) < 1e-3
     assert abs(d["shoulder_hip_ratio"]["value"] - float(P.shoulder_hip_ratio)) < 1e-3
     assert abs(d["period_s"]["value"] - float(P.period_s)) < 1e-3
-    # the shoulders' peak lean through the torso line and Cm (module docstring)
-    assert abs(d["shoulder_rotation_deg"]["z"]["value"] - sh[2]) < 0.1
+    # the constant leans of the torso circles are not measured directly (module docstring)
+    assert d["shoulder_rotation_deg"]["z"]["value"] is None
     assert d["hip_rotation_deg"]["z"]["value"] is None
     assert abs(abs(d["yaw_phase_deg"]["value"]) - 180.0) < 1.0  # counter-rotation
 
