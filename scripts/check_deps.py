@@ -35,9 +35,7 @@ MODULES: dict[str, tuple[str, ...]] = {
 }
 
 #: declared although not imported (yet), with the reason; keep this list short.
-KEEP: dict[str, str] = {
-    "scikit-image": "skimage.draw.polygon for the actor renderer (lead's decision, issue 12)",
-}
+KEEP: dict[str, str] = {}
 
 
 def _dist_key(requirement: str) -> str:
