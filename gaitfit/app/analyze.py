@@ -22,6 +22,8 @@ from ..results import format_entry, result_json
 __all__ = [
     "VIDEO_SUFFIXES",
     "load_input",
+    "load_for_fit",
+    "fit_input",
     "analyze_trajectory",
     "analyze_path",
     "analyze_inputs",
@@ -48,6 +50,14 @@ def load_input(path, *, asf=None) -> Trajectory:
     return io.read_trajectory(path, **kwargs)
 
 
+def _check_view(traj: Trajectory, azimuth_deg, elevation_deg) -> None:
+    if traj.dim == 3 and (azimuth_deg is not None or elevation_deg is not None):
+        raise GaitfitError(
+            "--azimuth/--elevation describe the camera of a video or 2D image "
+            "trajectory; a 3D recording has no camera: leave them out"
+        )
+
+
 def analyze_trajectory(
     traj: Trajectory,
     *,
@@ -56,43 +66,116 @@ def analyze_trajectory(
     joints=None,
     options: FitOptions | None = None,
     azimuth_hint: float | None = None,
+    azimuth_deg: float | None = None,
+    elevation_deg: float | None = None,
 ) -> dict:
     """Fit one trajectory and return its result JSON (:func:`gaitfit.results.result_json`,
-    with ``warnings``)."""
-    res = fit(traj, joints=joints, period_s=period_s, options=options, azimuth_hint=azimuth_hint)
+    with ``warnings``).  ``azimuth_deg`` / ``elevation_deg``: a known camera (2D only,
+    :func:`gaitfit.fitting.fit`)."""
+    _check_view(traj, azimuth_deg, elevation_deg)
+    res = fit(
+        traj,
+        joints=joints,
+        period_s=period_s,
+        options=options,
+        azimuth_hint=azimuth_hint,
+        azimuth_deg=azimuth_deg,
+        elevation_deg=elevation_deg,
+    )
     return result_json(res, input_name)
 
 
-def analyze_path(path, *, period_s=None, joints=None, asf=None, options=None) -> dict:
-    """Load and fit one input file; raises GaitfitError on bad input.
-
-    Videos are tracked first; the tracker's viewing azimuth seeds the 2D fit."""
+def load_for_fit(path, *, asf=None) -> tuple[Trajectory, float | None]:
+    """``(trajectory, azimuth hint)`` of an input: a video is tracked
+    (:func:`gaitfit.video.track.track_video_result`) and its tracker's viewing azimuth
+    is the hint; a trajectory file has none.  The one loader of ``analyze``,
+    ``report``, ``roundtrip`` and ``batch``."""
     path = Path(path)
-    hint = None
     if path.suffix.lower() in VIDEO_SUFFIXES and path.exists():
         from ..video.track import track_video_result
 
         tres = track_video_result(path)
-        traj, hint = tres.trajectory, float(tres.azimuth_deg)
-    else:
-        traj = load_input(path, asf=asf)
-    return analyze_trajectory(
+        return tres.trajectory, float(tres.azimuth_deg)
+    return load_input(path, asf=asf), None
+
+
+def fit_input(
+    path,
+    *,
+    period_s=None,
+    joints=None,
+    asf=None,
+    options=None,
+    azimuth_deg=None,
+    elevation_deg=None,
+):
+    """Load (or track) and fit one input: ``(trajectory, FitResult)``; the one code path
+    behind :func:`analyze_path` and :func:`gaitfit.app.report.write_report`, so they give
+    identical numbers.  Raises :class:`GaitfitError` on bad input."""
+    traj, hint = load_for_fit(path, asf=asf)
+    _check_view(traj, azimuth_deg, elevation_deg)
+    res = fit(
         traj,
-        input_name=str(path),
-        period_s=period_s,
         joints=joints,
+        period_s=period_s,
         options=options,
         azimuth_hint=hint,
+        azimuth_deg=azimuth_deg,
+        elevation_deg=elevation_deg,
     )
+    return traj, res
 
 
-def analyze_inputs(inputs, *, period_s=None, joints=None, asf=None, options=None) -> list[dict]:
+def analyze_path(
+    path,
+    *,
+    period_s=None,
+    joints=None,
+    asf=None,
+    options=None,
+    azimuth_deg=None,
+    elevation_deg=None,
+) -> dict:
+    """Load and fit one input file (:func:`fit_input`); raises GaitfitError on bad input.
+
+    Videos are tracked first; the tracker's viewing azimuth joins the 2D multi-start,
+    a known camera (``azimuth_deg`` / ``elevation_deg``, deg) is held fixed."""
+    _, res = fit_input(
+        path,
+        period_s=period_s,
+        joints=joints,
+        asf=asf,
+        options=options,
+        azimuth_deg=azimuth_deg,
+        elevation_deg=elevation_deg,
+    )
+    return result_json(res, str(path))
+
+
+def analyze_inputs(
+    inputs,
+    *,
+    period_s=None,
+    joints=None,
+    asf=None,
+    options=None,
+    azimuth_deg=None,
+    elevation_deg=None,
+) -> list[dict]:
     """Fit every input; a failure becomes ``{"input": path, "error": message}``."""
     results = []
     for path in inputs:
         try:
             results.append(
-                analyze_path(path, period_s=period_s, joints=joints, asf=asf, options=options)
+                analyze_path(
+                    path,
+                    period_s=period_s,
+                    joints=joints,
+                    asf=asf,
+                    options=options,
+                    azimuth_deg=azimuth_deg,
+                    elevation_deg=elevation_deg,
+                )
             )
         except GaitfitError as e:
             results.append({"input": str(path), "error": " ".join(str(e).split())})
@@ -144,12 +227,16 @@ def roundtrip(
     fps: float = 60.0,
     torso_mm: float = 500.0,
     limb_deg=None,
+    known_view: bool = False,
+    elevation: float = 0.0,
 ) -> dict:
     """Synthesize a pattern, observe it, fit it, and compare with the truth.
 
     ``azimuth=None``: 3D trajectories in millimetres in a random orientation with Gaussian
     noise of SD ``noise`` mm.  Otherwise a point-light video at that azimuth (45 = the
-    thesis's observer) with sensor noise SD ``noise`` (8-bit levels), tracked and fitted.
+    thesis's observer) and ``elevation`` with sensor noise SD ``noise`` (8-bit levels),
+    tracked and fitted (``known_view``: with the camera given to the fit, as
+    ``analyze --azimuth --elevation``).
     """
     from ..model.patterns import exaggerate as _exaggerate
     from ..model.patterns import pattern
@@ -176,12 +263,22 @@ def roundtrip(
         from ..video.render import render_video
 
         traj = synthesize(params.replace(torso_length=1.0), fps=30.0, cycles=cycles)
-        cam = Camera(azimuth_deg=float(azimuth), scale=110.0, image_size=(640, 480))
+        cam = Camera(
+            azimuth_deg=float(azimuth),
+            elevation_deg=float(elevation),
+            scale=110.0,
+            image_size=(640, 480),
+        )
         with tempfile.TemporaryDirectory() as d:
             vid = Path(d) / "walker.mkv"
             # depth occlusion (the thesis's z-buffer) lets the tracker tell left from right
             render_video(traj, cam, vid, noise=noise, seed=seed, occlusion="depth")
-            est = analyze_path(vid)
+            view_kw = (
+                {"azimuth_deg": float(azimuth), "elevation_deg": float(elevation)}
+                if known_view
+                else {}
+            )
+            est = analyze_path(vid, **view_kw)
         est["input"] = f"roundtrip:{pattern_name}:az{azimuth:g}"
         view = f"azimuth {azimuth:g}"
     truth = {

@@ -189,6 +189,25 @@ gaitfit track walker.avi --out tracks.csv
     )
 
 
+def _add_view(p, what: str) -> None:
+    """``--azimuth`` / ``--elevation`` of a known camera (2D inputs)."""
+    p.add_argument(
+        "--azimuth",
+        type=_finite,
+        default=None,
+        metavar="DEG",
+        help=f"{what}: the camera's known azimuth (0 side view from the walker's right, "
+        "90 front); held fixed in the 2D fit (default: fitted)",
+    )
+    p.add_argument(
+        "--elevation",
+        type=_finite,
+        default=None,
+        metavar="DEG",
+        help=f"{what}: the camera's known elevation (deg, positive looking down; default: fitted)",
+    )
+
+
 def _add_analyze(sub) -> None:
     a = _add_command(
         sub,
@@ -199,6 +218,7 @@ gaitfit analyze data/synthetic/1.10-4.00.csv
 gaitfit analyze walker.avi --json -
 gaitfit analyze ../shared/data/external/cmu-mocap/02_01.c3d --json result.json
 gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
+gaitfit analyze walker.mp4 --azimuth 45 --elevation 0
 """,
     )
     a.add_argument(
@@ -233,6 +253,7 @@ gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
         default=None,
         help="skeleton .asf for an .amc input (default: <subject>.asf beside it)",
     )
+    _add_view(a, "videos and 2D inputs")
 
 
 def _add_roundtrip(sub) -> None:
@@ -273,6 +294,18 @@ gaitfit roundtrip --pattern 0.98-0.25 --azimuth 45 --noise 3 --json -
     )
     rt.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     rt.add_argument(
+        "--elevation",
+        type=_finite,
+        default=0.0,
+        metavar="DEG",
+        help="with --azimuth: the camera's elevation (default 0)",
+    )
+    rt.add_argument(
+        "--known-view",
+        action="store_true",
+        help="with --azimuth: give the camera to the fit (as analyze --azimuth)",
+    )
+    rt.add_argument(
         "--json", default=None, metavar="FILE|-", help="write the comparison JSON; - prints it"
     )
 
@@ -288,6 +321,7 @@ gaitfit report data/synthetic/1.10-4.00.csv --out report.html
     )
     rp.add_argument("input", help="video or trajectory file")
     rp.add_argument("--out", required=True, help="the HTML page to write")
+    _add_view(rp, "a video or 2D input")
 
 
 def _add_batch(sub) -> None:
@@ -464,7 +498,14 @@ def _cmd_analyze(args) -> int:
     joints = tuple(j.strip() for j in args.joints.split(",")) if args.joints else None
     if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise GaitfitError(f"--plot {args.plot}: use a .png, .svg or .pdf file name")
-    results = analyze_inputs(args.inputs, period_s=args.period, joints=joints, asf=args.asf)
+    results = analyze_inputs(
+        args.inputs,
+        period_s=args.period,
+        joints=joints,
+        asf=args.asf,
+        azimuth_deg=args.azimuth,
+        elevation_deg=args.elevation,
+    )
     if len(results) == 1 and results[0].get("error"):
         raise GaitfitError(results[0]["error"])  # nothing is written for a failed input
     _write_json_outputs(results, args.json, args.jsonl)
@@ -497,6 +538,8 @@ def _cmd_roundtrip(args) -> int:
         noise=args.noise,
         cycles=args.cycles,
         seed=args.seed,
+        elevation=args.elevation,
+        known_view=args.known_view,
     )
     if args.json is not None:
         _write_json_outputs([res], args.json, None)
@@ -510,7 +553,7 @@ def _cmd_roundtrip(args) -> int:
 def _cmd_report(args) -> int:
     from .report import write_report
 
-    write_report(args.input, args.out)
+    write_report(args.input, args.out, azimuth_deg=args.azimuth, elevation_deg=args.elevation)
     print(f"wrote {args.out}")
     return 0
 

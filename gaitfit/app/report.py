@@ -170,22 +170,37 @@ def _fmt_fit(v) -> str:
     return str(v)
 
 
-def write_report(input_path, out_html, *, period_s=None, joints=None, asf=None) -> Path:
+def write_report(
+    input_path,
+    out_html,
+    *,
+    period_s=None,
+    joints=None,
+    asf=None,
+    azimuth_deg=None,
+    elevation_deg=None,
+) -> Path:
     """Analyse ``input_path`` and write one self-contained HTML page to ``out_html``.
 
-    The result table is :func:`gaitfit.analyze.analyze_path`'s result JSON; the input is
-    loaded (or tracked) and fitted once, and the same fit feeds the plots.  Raises
+    The result table is :func:`gaitfit.app.analyze.analyze_path`'s result JSON: the input
+    is loaded (or tracked) and fitted once by the same :func:`~gaitfit.app.analyze.fit_input`,
+    and that fit feeds the plots.  ``azimuth_deg`` / ``elevation_deg``: a known camera.  Raises
     :class:`~gaitfit.errors.GaitfitError` on bad input, before anything is written.
     """
-    from ..fitting import fit
     from ..results import result_json
-    from .analyze import load_input
+    from .analyze import fit_input
 
     out = Path(out_html)
     if out.exists() and out.is_dir():
         raise GaitfitError(f"{out} is a directory; give a file name such as report.html")
-    traj = load_input(input_path, asf=asf)
-    res = fit(traj, joints=joints, period_s=period_s)
+    traj, res = fit_input(
+        input_path,
+        period_s=period_s,
+        joints=joints,
+        asf=asf,
+        azimuth_deg=azimuth_deg,
+        elevation_deg=elevation_deg,
+    )
     # the result JSON exactly as analyze_trajectory builds it (one fit, shared with plots)
     result = result_json(res, str(input_path))
     with warnings.catch_warnings():

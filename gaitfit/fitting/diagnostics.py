@@ -21,6 +21,7 @@ __all__ = [
     "RotationBlind",
     "HipPitchDegenerate",
     "HipPitchUnidentified",
+    "DegenerateView",
 ]
 
 
@@ -110,3 +111,14 @@ class HipPitchUnidentified(Diagnostic):
     """The hip pitch's stderr (deg) exceeds max(2 deg, its value): reported as null."""
 
     stderr: float
+
+
+@dataclass(frozen=True)
+class DegenerateView(Diagnostic):
+    """2D: the camera looks at the walker from near the side (``view == "side view"``)
+    or the front/back (``"front view"``) at ``azimuth`` deg, where shoulder and hip yaw
+    move the joints along the line of sight and enter the image only at second order:
+    the torsion ratio, the yaw amplitudes and Cutting's index are reported as null."""
+
+    view: str
+    azimuth: float

@@ -8,6 +8,7 @@ that run a solver themselves (tests, benchmarks).
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import NamedTuple
 
 import equinox as eqx
@@ -18,7 +19,7 @@ from .. import runtime
 from ..core.bodyframe import estimate_period
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from .diagnostics import SteadyWindow
+from .diagnostics import DegenerateView, SteadyWindow
 from .objective import make_prior
 from .problem import FitData, FitOptions, FitResult, Prior
 from .solver import Run, solve_robust
@@ -26,7 +27,43 @@ from .start import pad_data, pad_theta, setup_2d, setup_3d, starts_2d, to_jnp
 from .uncertainty import assess
 from .window import steady_window
 
-__all__ = ["Problem", "build_problem", "fit"]
+__all__ = [
+    "Problem",
+    "build_problem",
+    "fit",
+    "normalize_azimuth",
+    "VIEW_STIFFNESS",
+    "SIDE_VIEW_DEG",
+    "FRONT_VIEW_DEG",
+    "degenerate_view",
+]
+
+#: stiffness (per deg, torso-unit residual) of the prior that holds a known camera
+#: (:attr:`~.problem.Prior.view`): 1e4 keeps the view within ~1e-6 deg of the given one
+VIEW_STIFFNESS = 1e4
+
+#: azimuths (deg) within this of the side view (0/180) or the front/back view (+-90)
+#: where shoulder and hip yaw enter the image only at second order (their image motion
+#: is along the line of sight): the torsion ratio and the yaw amplitudes are withheld
+#: (``scripts/validate_video.py`` sweeps the views; ``docs/video_validation.md``)
+SIDE_VIEW_DEG = 10.0
+FRONT_VIEW_DEG = 15.0
+
+
+def normalize_azimuth(a: float) -> float:
+    """An azimuth in deg mapped to (-180, 180] (the result JSON's ``fit.azimuth_deg``)."""
+    return float(180.0 - ((180.0 - float(a)) % 360.0))
+
+
+def degenerate_view(azimuth_deg: float) -> str | None:
+    """``"side view"`` (within :data:`SIDE_VIEW_DEG` of 0/180 deg), ``"front view"``
+    (within :data:`FRONT_VIEW_DEG` of +-90 deg) or ``None``."""
+    a = abs(normalize_azimuth(azimuth_deg))
+    if min(a, 180.0 - a) < SIDE_VIEW_DEG:
+        return "side view"
+    if abs(a - 90.0) < FRONT_VIEW_DEG:
+        return "front view"
+    return None
 
 
 class Problem(NamedTuple):
@@ -60,12 +97,40 @@ def _window_3d(traj, period_s, up):
         return (i0, i1), traj, P_all
 
 
+def _view_prior(azimuth_deg, elevation_deg):
+    """:attr:`~.problem.Prior.view` of a known camera, or ``None``."""
+    if azimuth_deg is None and elevation_deg is None:
+        return None
+    for name, v in (("azimuth", azimuth_deg), ("elevation", elevation_deg)):
+        if v is not None and not math.isfinite(float(v)):
+            raise GaitfitError(f"the camera {name} must be a finite number of degrees, got {v}")
+    if elevation_deg is not None and abs(float(elevation_deg)) >= 80.0:
+        raise GaitfitError(
+            f"the camera elevation {elevation_deg:g} deg looks (almost) straight down or up; "
+            "give an elevation between -80 and 80 deg"
+        )
+    view = np.zeros((2, 2))
+    for i, v in enumerate((azimuth_deg, elevation_deg)):
+        if v is not None:
+            view[i] = (float(v), VIEW_STIFFNESS)
+    return view
+
+
 def build_problem(
-    traj, *, joints=None, period_s=None, up=None, azimuth_hint=None, options=None
+    traj,
+    *,
+    joints=None,
+    period_s=None,
+    up=None,
+    azimuth_hint=None,
+    options=None,
+    azimuth_deg=None,
+    elevation_deg=None,
 ) -> Problem:
     """The fit's starts, data and prior from a canonical trajectory (see :func:`fit`)."""
     opts = options or FitOptions()
     n_all, window = traj.n_frames, None
+    view = _view_prior(azimuth_deg, elevation_deg) if traj.dim == 2 else None
     if traj.dim == 3:
         window, traj, period_init = _window_3d(traj, period_s, up)
         theta, data, diags, _ = setup_3d(traj, joints, period_init, up, opts)
@@ -73,28 +138,64 @@ def build_problem(
             diags.insert(0, SteadyWindow(window[0], window[1], n_all))
         starts = [theta]
     else:
-        theta, data, diags, info = setup_2d(traj, joints, period_s, opts, azimuth_hint)
-        starts = starts_2d(theta, info, azimuth_hint)
+        hint = azimuth_deg if azimuth_deg is not None else azimuth_hint
+        theta, data, diags, info = setup_2d(traj, joints, period_s, opts, hint)
+        if elevation_deg is not None:
+            theta["el"] = np.array(float(elevation_deg))
+        starts = starts_2d(theta, info, azimuth_hint, fixed_azimuth=azimuth_deg)
     data, _, T_real, _ = pad_data(data, theta)
     starts = [pad_theta(s, data.B.shape[1]) for s in starts]
-    prior = make_prior(starts[0], opts.prior_weight, int(np.sum(data.w)) * traj.dim)
+    prior = make_prior(starts[0], opts.prior_weight, int(np.sum(data.w)) * traj.dim, view)
     return Problem(starts, to_jnp(data), prior, T_real, diags, window, n_all)
 
 
+#: 2D multi-start: starts refined fully after the 20-step screening (the depth mirror of
+#: a view and the neighbouring grid azimuths are strong local minima that a short run
+#: can rank in any order; refining three made the answer independent of the start set
+#: on the bundled videos and a rendered CMU walk)
+N_REFINED = 3
+
+
 def _multistart(pb: Problem, opts: FitOptions) -> tuple[int, Run]:
-    """The best start: one start is fitted fully; several get 20 steps each, the two
-    best are then refined fully (the depth-mirror of a 2D view is a strong local
-    minimum that a short run can rank first).  Returns ``(start index, run)``."""
+    """The best start: one start is fitted fully; several get 20 steps each, the
+    :data:`N_REFINED` best are then refined fully and the lowest cost wins (ties go to
+    the earlier start).  Returns ``(start index, run)``."""
     if len(pb.starts) == 1:
         return 0, solve_robust(to_jnp(pb.starts[0]), pb.data, pb.prior, opts, opts.robust)
     quick = dataclasses.replace(opts, max_steps=20)
     runs = [solve_robust(to_jnp(th), pb.data, pb.prior, quick, False) for th in pb.starts]
-    order = sorted(range(len(runs)), key=lambda k: runs[k].cost)[:2]
+    order = sorted(range(len(runs)), key=lambda k: (runs[k].cost, k))[:N_REFINED]
     refined = []
     for k in order:
         r2 = solve_robust(runs[k].theta, pb.data, pb.prior, opts, opts.robust)
         refined.append((k, r2._replace(steps=runs[k].steps + r2.steps)))
-    return min(refined, key=lambda kr: kr[1].cost)
+    return min(refined, key=lambda kr: (_total_cost(kr[1], pb), kr[0]))
+
+
+def _total_cost(run: Run, pb: Problem) -> float:
+    """Data plus prior cost of a finished run (the prior ranks near-ties honestly)."""
+    from .objective import prior_residuals
+
+    pr = np.asarray(prior_residuals(to_jnp(run.theta), pb.prior))
+    return run.cost + float(pr @ pr)
+
+
+def _fix_view(run: Run, pb: Problem) -> Run:
+    """A known camera: its rows of ``J^T J`` zeroed, so the covariance is conditional
+    on the view (the parameters count as not fitted)."""
+    v = pb.prior.view
+    if v is None:
+        return run
+    offsets, o = {}, 0
+    for k in sorted(run.theta):
+        offsets[k] = o
+        o += int(np.size(run.theta[k]))
+    H = np.array(run.H_data)
+    for i, k in enumerate(("az", "el")):
+        if v[i, 1] > 0:
+            H[offsets[k], :] = 0.0
+            H[:, offsets[k]] = 0.0
+    return run._replace(H_data=H)
 
 
 def _predicted(run: Run, pb: Problem) -> np.ndarray:
@@ -120,6 +221,8 @@ def fit(
     up=None,
     azimuth_hint: float | None = None,
     options: FitOptions | None = None,
+    azimuth_deg: float | None = None,
+    elevation_deg: float | None = None,
 ) -> FitResult:
     """Fit the walker to a 2D or 3D trajectory (NaN = missing).
 
@@ -129,8 +232,11 @@ def fit(
         period_s: gait period if known (else by autocorrelation).
         up: vertical axis of 3D data (index or vector; default: detected).
         azimuth_hint: 2D data: a viewing azimuth estimate (e.g. the tracker's), which
-            replaces the azimuth grid of the multi-start by the hint and its mirror.
+            is added to the azimuth grid of the multi-start with its depth mirror.
         options: :class:`FitOptions`.
+        azimuth_deg, elevation_deg: 2D data: a known camera (deg; 0 = the walker's
+            right side, 90 = the front): held fixed in the fit, and the covariance is
+            conditional on it.  Either may be given alone.
 
     Returns:
         :class:`FitResult` with fitted parameters, covariance, indices with stderr and
@@ -144,27 +250,39 @@ def fit(
     opts = options or FitOptions()
     traj = traj.canonical()
     pb = build_problem(
-        traj, joints=joints, period_s=period_s, up=up, azimuth_hint=azimuth_hint, options=opts
+        traj,
+        joints=joints,
+        period_s=period_s,
+        up=up,
+        azimuth_hint=azimuth_hint,
+        options=opts,
+        azimuth_deg=azimuth_deg,
+        elevation_deg=elevation_deg,
     )
     k_best, run = _multistart(pb, opts)
+    run = _fix_view(run, pb)
     a = assess(run, pb.data, pb.T_real, traj.dim)
     pred = _predicted(run, pb)
     extra = {**a.extra, "start": k_best}
+    indices, diags = a.indices, list(a.diagnostics)
     if pb.window is not None:
         extra["window"] = pb.window
     if traj.dim == 2:
-        extra["azimuth_deg"] = float(run.theta["az"])
+        az = normalize_azimuth(float(run.theta["az"]))
+        extra["azimuth_deg"] = az
         extra["elevation_deg"] = float(run.theta["el"])
+        extra["view_fixed"] = pb.prior.view is not None
+        indices, diags = _degenerate(az, indices, diags)
     return FitResult(
         params=eqx.tree_at(lambda w: w.torso_length, a.walker, jnp.asarray(1.0)),
-        indices=a.indices,
+        indices=indices,
         covariance=a.covariance,
         rms_residual=_rms(run, pb),
         units=traj.units,
         frames=int(pb.T_real),
         iterations=int(run.steps),
         converged=bool(run.converged),
-        diagnostics=tuple(pb.diagnostics + a.diagnostics),
+        diagnostics=tuple(pb.diagnostics + diags),
         dim=traj.dim,
         extra=extra,
         predicted=pred,
@@ -178,3 +296,21 @@ def _rms(run: Run, pb: Problem) -> float:
     pred = obs[: pb.T_real] + run.residuals.reshape(obs.shape)[: pb.T_real] * float(pb.data.unit)
     err = np.linalg.norm(pred - obs[: pb.T_real], axis=-1)[w]
     return float(np.sqrt(np.mean(err**2))) if err.size else float("nan")
+
+
+def _degenerate(az: float, indices: dict, diags: list) -> tuple[dict, list]:
+    """Near the side or front view (:func:`degenerate_view`) the torsion ratio, the
+    yaw amplitudes and Cutting's index (which rests on them) are withheld, with the
+    confound named (:class:`~.diagnostics.DegenerateView`)."""
+    view = degenerate_view(az)
+    if view is None:
+        return indices, diags
+    null = {"value": None, "stderr": None}
+    out = dict(indices)
+    out["torsion_ratio"] = null
+    out["cutting_torsion_deg"] = null
+    for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
+        out[part] = {**indices[part], "y": null}
+    # the torsion-ratio / yaw nulls are now explained by the view
+    keep = [d for d in diags if not (getattr(d, "index", None) == "torsion_ratio")]
+    return out, [*keep, DegenerateView(view, az)]

@@ -50,9 +50,10 @@ PRIOR_SD = {
 }
 
 
-def make_prior(theta, weight: float, n_data: int) -> Prior:
+def make_prior(theta, weight: float, n_data: int, view=None) -> Prior:
     """The priors centred on the start ``theta`` (Table 3 limbs, measured proportions),
-    weight ``weight * sqrt(n_data / 1000)`` so they stay weak as the data grow."""
+    weight ``weight * sqrt(n_data / 1000)`` so they stay weak as the data grow.
+    ``view`` (2D): :attr:`Prior.view`, a known camera (``None``: fitted)."""
     limb_scale = np.ones_like(np.asarray(theta["limb"]))
     limb_scale[..., 3:] = 3.0  # higher harmonics held closer to Table 3
     return Prior(
@@ -67,6 +68,7 @@ def make_prior(theta, weight: float, n_data: int) -> Prior:
         # for 200 steps); the data outweigh it wherever the shoulders and hips are seen
         log_s=np.asarray(theta["log_s"], dtype=float),
         log_h=np.asarray(theta["log_h"], dtype=float),
+        view=None if view is None else np.asarray(view, dtype=float),
     )
 
 
@@ -84,7 +86,12 @@ def prior_residuals(theta, prior: Prior):
             (theta["log_h"] - prior.log_h) / sd["log_h"],
         ]
     )
-    return w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid])
+    r = w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid])
+    if prior.view is not None and "az" in theta:
+        v = prior.view
+        r_view = v[:, 1] * (jnp.stack([theta["az"], theta["el"]]) - v[:, 0])
+        r = jnp.concatenate([r, r_view])
+    return r
 
 
 def pseudo_huber(r, delta):
@@ -150,6 +157,9 @@ def add_prior(theta, prior: Prior, H, g):
         if k in theta:
             coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
     mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}
+    if prior.view is not None and "az" in theta:  # a known camera (2D)
+        for i, k in enumerate(("az", "el")):
+            coef[k], mean[k] = prior.view[i, 1] * jnp.ones_like(theta[k]), prior.view[i, 0]
     c_all, r_all = [], []
     for k in sorted(theta):
         v = jnp.reshape(theta[k], -1)

@@ -211,7 +211,9 @@ class FitData(eqx.Module):
 class Prior(eqx.Module):
     """The weak priors (:func:`gaitfit.fitting.objective.make_prior`): their weight
     ``w`` and the means of the limb coefficients, segment lengths, head offset and
-    widths (parameter units); ``limb_scale`` holds the higher harmonics closer."""
+    widths (parameter units); ``limb_scale`` holds the higher harmonics closer.
+    ``view`` (2D, or ``None``): a known camera, ``(2, 2)`` rows (azimuth, elevation) of
+    (value in deg, stiffness per deg; 0 = fitted), held by a stiff prior."""
 
     w: np.ndarray
     limb: np.ndarray
@@ -220,6 +222,7 @@ class Prior(eqx.Module):
     head: np.ndarray
     log_s: np.ndarray
     log_h: np.ndarray
+    view: np.ndarray | None = None
 
 
 def observed_joints(w) -> Joints:

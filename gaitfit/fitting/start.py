@@ -37,6 +37,7 @@ __all__ = [
     "setup_3d",
     "setup_2d",
     "starts_2d",
+    "period_2d",
     "pad_data",
     "pad_theta",
     "to_jnp",
@@ -125,7 +126,7 @@ def _init_period_phase(pos, valid, times, fps, period_s, fwd_axis_fn):
     """Period by autocorrelation (or given) and phase from the ankle separation."""
     p = np.where(valid[..., None], pos, np.nan)
     if period_s is None:
-        period_s = estimate_period(p if p.shape[2] == 3 else _pad3(p), fps)
+        period_s = estimate_period(p, fps) if p.shape[2] == 3 else period_2d(p, fps)
     dur = float(times[-1] - times[0]) + 1.0 / fps
     if dur < 0.9 * period_s:
         raise GaitfitError(
@@ -145,6 +146,40 @@ def _init_period_phase(pos, valid, times, fps, period_s, fwd_axis_fn):
     elif p.shape[2] == 3:
         phase = _phase_from_twist(p, times, period_s, fwd_axis_fn)
     return float(period_s), float(phase)
+
+
+def period_2d(p, fps: float) -> float:
+    """Gait period (s) of 2D image joints ``p`` (T, 13, 2; NaN = missing).
+
+    The ankle separation's autocorrelation (:func:`gaitfit.core.bodyframe.estimate_period`)
+    first; where it finds no cycle (a side view whose tracker merged the two ankles, a
+    front view where the feet move along the line of sight) the period of whatever moves
+    relative to the hips: each ankle, knee or wrist alone repeats once per cycle, tried
+    in order of its image motion."""
+    q = _pad3(p)
+    try:
+        return estimate_period(q, fps)
+    except GaitfitError as err:
+        first = err
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        centre = _mid(q, "r_hip", "l_hip")
+        if not np.any(np.isfinite(centre)):
+            centre = np.nanmean(q, axis=1)
+        cands = []
+        for name in ("r_ankle", "l_ankle", "r_knee", "l_knee", "r_wrist", "l_wrist"):
+            rel = q[:, _J[name]] - centre
+            v = np.nanvar(rel[:, :2], axis=0)
+            if np.isfinite(rel).all(-1).sum() > 8 and np.all(np.isfinite(v)):
+                cands.append((-float(v.sum()), name, rel))
+    for _, _, rel in sorted(cands, key=lambda c: (c[0], c[1])):
+        fake = np.full_like(q, np.nan)
+        fake[:, _J["r_ankle"]], fake[:, _J["l_ankle"]] = rel, 0.0 * rel
+        try:
+            return estimate_period(fake, fps)
+        except GaitfitError:
+            continue
+    raise first
 
 
 def _phase_from_twist(p, times, period_s, fwd_of) -> float:
@@ -465,26 +500,35 @@ def setup_2d(traj, joints, period_s, opts: FitOptions, azimuth_hint=None):
     return theta, data, diags, {"moving_x": moving_x, "fwd_sign": fwd_sign, "L0": L0}
 
 
-def starts_2d(theta, info, azimuth_hint=None) -> list[dict]:
-    """The 2D multi-start: azimuths (the hint and its depth mirror, else a grid on the
-    side the walker moves to) times, where the direction of travel is unknown, the
-    half-cycle (left/right) phase shift."""
+def starts_2d(theta, info, azimuth_hint=None, *, fixed_azimuth=None) -> list[dict]:
+    """The 2D multi-start: azimuths (a grid on the side the walker moves to, or all
+    round when it does not cross the image, plus a hint and its depth mirror; only
+    ``fixed_azimuth`` for a known camera) times, where the direction of travel is
+    unknown, the half-cycle (left/right) phase shift.  The grid is always searched, so
+    the answer does not hang on the hint (``analyze`` and ``report`` agree)."""
     mx = info["moving_x"]
-    if azimuth_hint is not None:
-        # the hint and its depth mirror (orthographic views cannot tell them apart
-        # without labels that are right about left and right)
-        a = float(azimuth_hint)
-        azs = [a, -a] if abs(math.sin(math.radians(a))) > 0.05 else [a]
-    elif mx > 0:
-        azs = [-60.0, -20.0, 20.0, 60.0]
-    elif mx < 0:
-        azs = [120.0, 160.0, 200.0, 240.0]
+    if fixed_azimuth is not None:
+        azs = [float(fixed_azimuth)]
     else:
-        azs = [-90.0, -45.0, 0.0, 45.0, 90.0, 135.0, 180.0, 225.0]
+        if mx > 0:
+            azs = [-60.0, -20.0, 20.0, 60.0]
+        elif mx < 0:
+            azs = [120.0, 160.0, 200.0, 240.0]
+        else:
+            azs = [-90.0, -45.0, 0.0, 45.0, 90.0, 135.0, 180.0, 225.0]
+        if azimuth_hint is not None and math.isfinite(float(azimuth_hint)):
+            # the hint and its depth mirror (orthographic views cannot tell them apart
+            # without labels that are right about left and right)
+            a = float(azimuth_hint)
+            azs = [a, -a] + azs if abs(math.sin(math.radians(a))) > 0.05 else [a] + azs
     # when the direction of travel is known (motion across the image, or a hint) the
     # ankle lead fixes the phase; otherwise the half-cycle (left/right) ambiguity is
     # searched as well
     dphs = (0.0,) if info.get("fwd_sign", mx) != 0 else (0.0, 0.5)
+    if fixed_azimuth is not None:
+        # a known camera has no depth mirror to absorb labels that swap left and right
+        # (the mirror view with the labels swapped is the half-cycle shift): search it
+        dphs = (0.0, 0.5)
     out = []
     for az in azs:
         for dph in dphs:
