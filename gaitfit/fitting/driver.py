@@ -149,11 +149,9 @@ def build_problem(
     return Problem(starts, to_jnp(data), prior, T_real, diags, window, n_all)
 
 
-#: 2D multi-start: starts refined fully after the 20-step screening (the depth mirror of
-#: a view and the neighbouring grid azimuths are strong local minima that a short run
-#: can rank in any order; refining three made the answer independent of the start set
-#: on the bundled videos and a rendered CMU walk)
-N_REFINED = 3
+#: multi-start: starts refined fully after the 20-step screening (the depth mirror of a
+#: 2D view is a strong local minimum that a short run can rank first)
+N_REFINED = 2
 
 
 def _multistart(pb: Problem, opts: FitOptions) -> tuple[int, Run]:
@@ -273,6 +271,8 @@ def fit(
         extra["elevation_deg"] = float(run.theta["el"])
         extra["view_fixed"] = pb.prior.view is not None
         indices, diags = _degenerate(az, indices, diags)
+        if indices is not a.indices:  # the values withheld, for validation scripts
+            extra["withheld"] = {"torsion_ratio": a.indices["torsion_ratio"]}
     return FitResult(
         params=eqx.tree_at(lambda w: w.torso_length, a.walker, jnp.asarray(1.0)),
         indices=indices,

@@ -77,7 +77,9 @@ class FitResult:
     gives the whole result JSON.  ``extra``: ``autocorr`` (lag-1 r of the residuals),
     ``sigma_torso``, ``scale``, ``start`` (index of the chosen start),
     ``log_shoulder_hip_ratio`` (its stderr), ``window`` (3D: fitted frames),
-    ``azimuth_deg`` / ``elevation_deg`` (2D).
+    ``azimuth_deg`` / ``elevation_deg`` (2D, the azimuth in (-180, 180]), ``view_fixed``
+    (2D: the camera was given), ``withheld`` (2D, side/front view: the torsion ratio
+    entry before it was withheld).
     """
 
     params: WalkerParams

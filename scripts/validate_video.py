@@ -1,0 +1,182 @@
+"""Validate the 2D fit over camera views (issue 14).
+
+``joints``: the thesis's walkers (Table 4 patterns) synthesized, projected exactly at
+azimuths 0-180 deg (15 deg steps), Gaussian pixel noise added, fitted in 2D with the
+view unknown and known; prints per view the torsion ratio and Cm against the truth, in
+stderr units (``|z| <= 1`` is +-1 se coverage), or "withheld".
+
+``video``: each real 3D walker in ``../shared/data/external`` rendered at 0/30/45/60/90
+deg (``gaitfit.video.render.render_video``; no and depth occlusion, noise 0 and 3),
+tracked, fitted in 2D (view unknown and ``--azimuth`` given), compared with the
+model-free 3D estimate :func:`gaitfit.direct.direct_indices` of the same recording.
+
+    PYTHONPATH=$PWD python scripts/validate_video.py joints [--patterns 1.10-4.00 ...]
+    PYTHONPATH=$PWD python scripts/validate_video.py video FILE.c3d [...]
+
+Prints a Markdown table (``docs/video_validation.md`` holds the results).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gaitfit import runtime
+from gaitfit.core.trajectory import Trajectory
+from gaitfit.errors import GaitfitError
+from gaitfit.fitting import fit
+from gaitfit.model.camera import Camera, project
+from gaitfit.model.patterns import pattern
+from gaitfit.model.walker import synthesize
+
+
+def projected(traj3d: Trajectory, az: float, el: float, noise_px: float, seed: int, scale=110.0):
+    """Exact orthographic image joints (px, y down) of a 3D body-frame trajectory."""
+    cam = Camera(azimuth_deg=az, elevation_deg=el, scale=scale, image_size=(640, 480))
+    pos = np.asarray(project(cam, np.asarray(traj3d.positions)))
+    if noise_px > 0:
+        pos = pos + np.random.default_rng(seed).normal(scale=noise_px, size=pos.shape)
+    return Trajectory(
+        positions=pos, times=np.asarray(traj3d.times), fps=traj3d.fps, units="px", coords="image"
+    )
+
+
+def _z(est, truth):
+    v, s = est.get("value"), est.get("stderr")
+    if v is None:
+        return None
+    return (v - truth) / s if s else float("inf")
+
+
+def _cell(entry, truth, digits=3):
+    if entry.get("value") is None:
+        return "withheld"
+    z = _z(entry, truth)
+    return f"{entry['value']:.{digits}f} ± {entry['stderr']:.{digits}f} ({z:+.1f} se)"
+
+
+def sweep_joints(names, azimuths, noise_px, cycles, known):
+    from gaitfit.results import result_json
+
+    rows = []
+    for name in names:
+        params = pattern(name, torso_length=1.0)
+        t3 = synthesize(params, fps=30.0, cycles=cycles)
+        for az in azimuths:
+            obs = projected(t3, az, 0.0, noise_px, seed=int(az))
+            kw = {"azimuth_deg": az, "elevation_deg": 0.0} if known else {}
+            t0 = time.perf_counter()
+            try:
+                res = fit(obs, **kw)
+                r = result_json(res, name)
+            except GaitfitError as e:
+                rows.append((name, az, f"error: {e}", "", "", ""))
+                continue
+            dt = time.perf_counter() - t0
+            views = "; ".join(w.split(":")[0] for w in r["warnings"] if "view" in w)
+            raw = res.extra.get("withheld", {}).get("torsion_ratio")
+            if raw is not None and raw.get("value") is not None:
+                views += " [withheld: " + _cell(raw, float(params.torsion_ratio)) + "]"
+            rows.append(
+                (
+                    name,
+                    az,
+                    _cell(r["torsion_ratio"], float(params.torsion_ratio)),
+                    _cell(r["cm"], float(params.cm), 4),
+                    f"{r['fit']['azimuth_deg']:.1f}",
+                    f"{dt:.2f}s {views}",
+                )
+            )
+            print(" | ".join(str(c) for c in rows[-1]), flush=True)
+    return rows
+
+
+def validate_video(paths, azimuths, noises, occlusions, known_modes):
+    from gaitfit.app.analyze import analyze_path
+    from gaitfit.direct import direct_indices
+    from gaitfit.io import read_trajectory
+    from gaitfit.video.render import render_video
+
+    rows = []
+    for path in paths:
+        t3 = read_trajectory(path)
+        ref = direct_indices(t3)
+        ref_cm = ref["cm"]["value"] if isinstance(ref["cm"], dict) else ref["cm"]
+        ref_tr = (
+            ref["torsion_ratio"]["value"]
+            if isinstance(ref["torsion_ratio"], dict)
+            else ref["torsion_ratio"]
+        )
+        for az in azimuths:
+            for occ in occlusions:
+                for noise in noises:
+                    with tempfile.TemporaryDirectory() as d:
+                        vid = Path(d) / "walk.mkv"
+                        cam = Camera(azimuth_deg=az, image_size=(640, 480))
+                        render_video(t3, cam, vid, noise=noise, seed=0, occlusion=occ)
+                        for known in known_modes:
+                            kw = {"azimuth_deg": az, "elevation_deg": 0.0} if known else {}
+                            t0 = time.perf_counter()
+                            try:
+                                r = analyze_path(vid, **kw)
+                            except GaitfitError as e:
+                                rows.append((Path(path).name, az, occ, noise, known, str(e)))
+                                continue
+                            dt = time.perf_counter() - t0
+                            cm, tr = r["cm"]["value"], r["torsion_ratio"]["value"]
+                            rows.append(
+                                (
+                                    Path(path).name,
+                                    az,
+                                    occ,
+                                    noise,
+                                    "given" if known else "fitted",
+                                    f"{ref_cm:.3f}",
+                                    "withheld" if cm is None else f"{cm:.3f}",
+                                    f"{ref_tr:.3f}",
+                                    "withheld" if tr is None else f"{tr:.3f}",
+                                    "" if tr is None else f"{100 * (tr / ref_tr - 1):+.0f} %",
+                                    f"{r['fit']['azimuth_deg']:.1f}",
+                                    f"{dt:.1f}s",
+                                )
+                            )
+                            print(" | ".join(str(c) for c in rows[-1]), flush=True)
+    return rows
+
+
+def main(argv=None):
+    runtime.configure()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="mode", required=True)
+    j = sub.add_parser("joints")
+    j.add_argument("--patterns", nargs="+", default=["1.10-4.00", "0.98-0.25", "1.04-1.00"])
+    j.add_argument("--azimuths", nargs="+", type=float, default=list(range(0, 181, 15)))
+    j.add_argument("--noise", type=float, default=0.5, help="pixel noise SD (110 px/torso)")
+    j.add_argument("--cycles", type=float, default=3.0)
+    j.add_argument("--known", action="store_true", help="give the camera to the fit")
+    v = sub.add_parser("video")
+    v.add_argument("paths", nargs="+")
+    v.add_argument("--azimuths", nargs="+", type=float, default=[0, 30, 45, 60, 90])
+    v.add_argument("--noise", nargs="+", type=float, default=[0.0, 3.0])
+    v.add_argument("--occlusion", nargs="+", default=["none", "depth"])
+    v.add_argument("--known", nargs="+", default=["fitted", "given"])
+    a = ap.parse_args(argv)
+    if a.mode == "joints":
+        print("| pattern | azimuth | torsion ratio | Cm | fitted azimuth | time, view |")
+        print("|---|---|---|---|---|---|")
+        sweep_joints(a.patterns, a.azimuths, a.noise, a.cycles, a.known)
+    else:
+        print(
+            "| file | azimuth | occlusion | noise | view | Cm 3D | Cm video | torsion 3D "
+            "| torsion video | error | fitted azimuth | time |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        validate_video(a.paths, a.azimuths, a.noise, a.occlusion, [k == "given" for k in a.known])
+
+
+if __name__ == "__main__":
+    main()
