@@ -91,7 +91,7 @@ def warning_text(d: dg.Diagnostic) -> str:
         )
     if isinstance(d, dg.DegenerateView):
         return (
-            f"{d.view} (camera azimuth {d.azimuth:.1f} deg): shoulder and hip yaw move the "
+            f"near the {d.view} (camera azimuth {d.azimuth:.1f} deg): shoulder and hip yaw move the "
             "joints along the line of sight and enter the image only at second order; "
             "torsion ratio, yaw amplitudes and Cutting torsion withheld (null). Film from "
             "30-60 deg off the walking direction to measure them"

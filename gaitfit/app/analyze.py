@@ -23,6 +23,7 @@ __all__ = [
     "VIDEO_SUFFIXES",
     "load_input",
     "load_for_fit",
+    "facing_of",
     "fit_input",
     "analyze_trajectory",
     "analyze_path",
@@ -85,16 +86,27 @@ def analyze_trajectory(
     return result_json(res, input_name)
 
 
-def load_for_fit(path, *, asf=None) -> tuple[Trajectory, float | None]:
+def facing_of(azimuth_deg: float | None) -> str | None:
+    """The walker's facing (``"toward"``/``"away"`` the camera) a known camera implies:
+    toward for azimuths in (0, 180) deg (the walker's front is seen), away for (-180, 0);
+    ``None`` within ~12 deg of the side views, where it is not clear-cut."""
+    if azimuth_deg is None:
+        return None
+    s = math.sin(math.radians(float(azimuth_deg)))
+    return "toward" if s > 0.2 else ("away" if s < -0.2 else None)
+
+
+def load_for_fit(path, *, asf=None, facing=None) -> tuple[Trajectory, float | None]:
     """``(trajectory, azimuth hint)`` of an input: a video is tracked
-    (:func:`gaitfit.video.track.track_video_result`) and its tracker's viewing azimuth
-    is the hint; a trajectory file has none.  The one loader of ``analyze``,
-    ``report``, ``roundtrip`` and ``batch``."""
+    (:func:`gaitfit.video.track.track_video_result`, ``facing`` ``"toward"``/``"away"``
+    the camera if known) and its tracker's viewing azimuth is the hint; a trajectory
+    file has none.  The one loader of ``analyze``, ``report``, ``roundtrip`` and
+    ``batch``."""
     path = Path(path)
     if path.suffix.lower() in VIDEO_SUFFIXES and path.exists():
         from ..video.track import track_video_result
 
-        tres = track_video_result(path)
+        tres = track_video_result(path, facing=facing)
         return tres.trajectory, float(tres.azimuth_deg)
     return load_input(path, asf=asf), None
 
@@ -108,11 +120,15 @@ def fit_input(
     options=None,
     azimuth_deg=None,
     elevation_deg=None,
+    facing=None,
 ):
     """Load (or track) and fit one input: ``(trajectory, FitResult)``; the one code path
     behind :func:`analyze_path` and :func:`gaitfit.app.report.write_report`, so they give
-    identical numbers.  Raises :class:`GaitfitError` on bad input."""
-    traj, hint = load_for_fit(path, asf=asf)
+    identical numbers.  A video's ``facing`` defaults to what a known azimuth implies
+    (:func:`facing_of`).  Raises :class:`GaitfitError` on bad input."""
+    if facing is None:
+        facing = facing_of(azimuth_deg)
+    traj, hint = load_for_fit(path, asf=asf, facing=facing)
     _check_view(traj, azimuth_deg, elevation_deg)
     res = fit(
         traj,
@@ -135,6 +151,7 @@ def analyze_path(
     options=None,
     azimuth_deg=None,
     elevation_deg=None,
+    facing=None,
 ) -> dict:
     """Load and fit one input file (:func:`fit_input`); raises GaitfitError on bad input.
 
@@ -148,6 +165,7 @@ def analyze_path(
         options=options,
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
+        facing=facing,
     )
     return result_json(res, str(path))
 
@@ -161,6 +179,7 @@ def analyze_inputs(
     options=None,
     azimuth_deg=None,
     elevation_deg=None,
+    facing=None,
 ) -> list[dict]:
     """Fit every input; a failure becomes ``{"input": path, "error": message}``."""
     results = []
@@ -175,6 +194,7 @@ def analyze_inputs(
                     options=options,
                     azimuth_deg=azimuth_deg,
                     elevation_deg=elevation_deg,
+                    facing=facing,
                 )
             )
         except GaitfitError as e:

@@ -190,7 +190,7 @@ gaitfit track walker.avi --out tracks.csv
 
 
 def _add_view(p, what: str) -> None:
-    """``--azimuth`` / ``--elevation`` of a known camera (2D inputs)."""
+    """``--azimuth`` / ``--elevation`` of a known camera (2D inputs), ``--facing``."""
     p.add_argument(
         "--azimuth",
         type=_finite,
@@ -205,6 +205,13 @@ def _add_view(p, what: str) -> None:
         default=None,
         metavar="DEG",
         help=f"{what}: the camera's known elevation (deg, positive looking down; default: fitted)",
+    )
+    p.add_argument(
+        "--facing",
+        choices=("toward", "away"),
+        default=None,
+        help="videos: the walker faces toward or away from the camera (tells the tracker "
+        "left from right; default: implied by --azimuth, else from occlusions)",
     )
 
 
@@ -505,6 +512,7 @@ def _cmd_analyze(args) -> int:
         asf=args.asf,
         azimuth_deg=args.azimuth,
         elevation_deg=args.elevation,
+        facing=args.facing,
     )
     if len(results) == 1 and results[0].get("error"):
         raise GaitfitError(results[0]["error"])  # nothing is written for a failed input
@@ -553,7 +561,13 @@ def _cmd_roundtrip(args) -> int:
 def _cmd_report(args) -> int:
     from .report import write_report
 
-    write_report(args.input, args.out, azimuth_deg=args.azimuth, elevation_deg=args.elevation)
+    write_report(
+        args.input,
+        args.out,
+        azimuth_deg=args.azimuth,
+        elevation_deg=args.elevation,
+        facing=args.facing,
+    )
     print(f"wrote {args.out}")
     return 0
 

@@ -179,6 +179,7 @@ def write_report(
     asf=None,
     azimuth_deg=None,
     elevation_deg=None,
+    facing=None,
 ) -> Path:
     """Analyse ``input_path`` and write one self-contained HTML page to ``out_html``.
 
@@ -200,6 +201,7 @@ def write_report(
         asf=asf,
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
+        facing=facing,
     )
     # the result JSON exactly as analyze_trajectory builds it (one fit, shared with plots)
     result = result_json(res, str(input_path))

@@ -100,7 +100,7 @@ def test_degenerate_views_are_withheld_with_the_confound_named(az, view):
     assert r["shoulder_rotation_deg"]["y"]["value"] is None
     assert r["hip_rotation_deg"]["y"]["value"] is None
     assert any(isinstance(d, dg.DegenerateView) and d.view == view for d in res.diagnostics)
-    assert any(w.startswith(view) for w in r["warnings"])
+    assert any(view in w for w in r["warnings"])
     # whatever is still reported is not confidently wrong
     if r["cm"]["value"] is not None:
         _within(r["cm"], float(params.cm), 4.0)

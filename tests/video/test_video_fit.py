@@ -119,7 +119,7 @@ def test_degenerate_video_views_not_confidently_wrong(view_results, name, az, vi
     est, truth = view_results[name, az]["estimate"], view_results[name, az]["truth"]
     tr = est["torsion_ratio"]
     if tr["value"] is None:
-        assert any(w.startswith(view) or "not identifiable" in w for w in est["warnings"])
+        assert any(view in w or "not identifiable" in w for w in est["warnings"])
     else:
         assert abs(tr["value"] - truth["torsion_ratio"]) <= 3 * tr["stderr"]
     if est["cm"]["value"] is not None:
