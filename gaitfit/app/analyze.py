@@ -23,7 +23,6 @@ __all__ = [
     "VIDEO_SUFFIXES",
     "load_input",
     "load_for_fit",
-    "facing_of",
     "fit_input",
     "analyze_trajectory",
     "analyze_path",
@@ -86,16 +85,6 @@ def analyze_trajectory(
     return result_json(res, input_name)
 
 
-def facing_of(azimuth_deg: float | None) -> str | None:
-    """The walker's facing (``"toward"``/``"away"`` the camera) a known camera implies:
-    toward for azimuths in (0, 180) deg (the walker's front is seen), away for (-180, 0);
-    ``None`` within ~12 deg of the side views, where it is not clear-cut."""
-    if azimuth_deg is None:
-        return None
-    s = math.sin(math.radians(float(azimuth_deg)))
-    return "toward" if s > 0.2 else ("away" if s < -0.2 else None)
-
-
 def load_for_fit(path, *, asf=None, facing=None) -> tuple[Trajectory, float | None]:
     """``(trajectory, azimuth hint)`` of an input: a video is tracked
     (:func:`gaitfit.video.track.track_video_result`, ``facing`` ``"toward"``/``"away"``
@@ -124,10 +113,9 @@ def fit_input(
 ):
     """Load (or track) and fit one input: ``(trajectory, FitResult)``; the one code path
     behind :func:`analyze_path` and :func:`gaitfit.app.report.write_report`, so they give
-    identical numbers.  A video's ``facing`` defaults to what a known azimuth implies
-    (:func:`facing_of`).  Raises :class:`GaitfitError` on bad input."""
-    if facing is None:
-        facing = facing_of(azimuth_deg)
+    identical numbers.  ``facing``: a video's walker faces ``"toward"``/``"away"`` the
+    camera (the tracker's left/right; default: from occlusions).  Raises
+    :class:`GaitfitError` on bad input."""
     traj, hint = load_for_fit(path, asf=asf, facing=facing)
     _check_view(traj, azimuth_deg, elevation_deg)
     res = fit(

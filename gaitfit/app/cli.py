@@ -211,7 +211,7 @@ def _add_view(p, what: str) -> None:
         choices=("toward", "away"),
         default=None,
         help="videos: the walker faces toward or away from the camera (tells the tracker "
-        "left from right; default: implied by --azimuth, else from occlusions)",
+        "left from right; default: from occlusions)",
     )
 
 
