@@ -10,6 +10,7 @@ discrete ambiguities of 2D data (azimuth, depth mirror, left/right half cycle).
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
@@ -374,6 +375,21 @@ def _init_tilt(p, R_align, min_deg=10.0) -> np.ndarray:
     return np.array([math.asin(np.clip(b[2], -1.0, 1.0)), math.atan2(-b[0], b[1])])
 
 
+def _nan_quiet(fn):
+    """Run a setup with numpy's NaN-aware reductions quiet: frames or joints with no data
+    (a tracker's first frames, a joint never seen) make ``nanmean`` & co. warn "Mean of
+    empty slice" / "All-NaN slice"; the results are NaN and are handled where used."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+@_nan_quiet
 def setup_3d(traj, joints, period_s, up, opts: FitOptions):
     """The start of a 3D fit: ``(theta, data, diagnostics, info)``."""
     pos, valid, times, fps, diags = _prepare_common(traj, joints, period_s)
@@ -456,6 +472,7 @@ def setup_3d(traj, joints, period_s, up, opts: FitOptions):
     return theta, data, diags, {"up": u, "L0": L0, "times": times}
 
 
+@_nan_quiet
 def setup_2d(traj, joints, period_s, opts: FitOptions, azimuth_hint=None):
     """The start of a 2D fit (azimuth 45 deg; :func:`starts_2d` lists the others):
     ``(theta, data, diagnostics, info)``."""

@@ -116,3 +116,18 @@ def test_side_view_with_merged_ankles_is_analysed():
     assert p == pytest.approx(float(params.period_s), rel=0.03)
     res = fit(traj.with_positions(pos))  # analysed, not refused
     assert res.indices["period_s"]["value"] == pytest.approx(float(params.period_s), rel=0.02)
+
+
+def test_frames_without_joints_leak_no_warnings():
+    """A tracker's first frames (nothing detected) and a joint never seen: NaN-aware
+    reductions over empty slices must not reach the caller as RuntimeWarnings."""
+    import warnings
+
+    params, traj = _image("0.98-0.25", 45.0, seed=4)
+    pos = np.array(traj.positions)
+    pos[:5] = np.nan
+    pos[:, JOINT_INDEX["l_wrist"]] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = fit(traj.with_positions(pos))
+    assert res.indices["cm"]["value"] == pytest.approx(float(params.cm), abs=0.01)
