@@ -197,8 +197,29 @@ assert cm is not None and abs(cm - float(truth_params.cm)) < 0.01, cm
 assert t is not None and abs(t - 4.0) < 0.15 * 4.0, t
 assert (t - 1.0) > 3 * se_t, (t, se_t)  # masculine motion, beyond doubt
 assert res.rms_residual < 1.0, res.rms_residual  # px: sub-pixel tracking, model fits
-fit_az = res.extra["azimuth_deg"] % 360.0
-assert min(abs(fit_az - 45.0), abs(fit_az - 315.0)) < 10.0, fit_az  # 45 deg or its mirror
+fit_az = res.extra["azimuth_deg"]  # normalised to (-180, 180]
+assert -180.0 < fit_az <= 180.0
+assert min(abs(fit_az - 45.0), abs(fit_az + 45.0)) < 10.0, fit_az  # 45 deg or its mirror
+
+# %% [markdown]
+# ### A known camera
+#
+# When the camera's placement is known (`gaitfit analyze walker.mkv --azimuth 45
+# --elevation 0`), pass it to the fit: the view is held fixed (no depth-mirror
+# ambiguity) and the standard errors are conditional on it, so they can only shrink.
+# Near the side view (0°/180°) and the front view (±90°) shoulder and hip yaw move the
+# joints along the line of sight: the torsion ratio is then withheld with a
+# "side view" / "front view" warning rather than reported wrongly.
+
+# %%
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore", GaitfitWarning)
+    known = fit(tracks, azimuth_deg=45.0, elevation_deg=0.0)
+kt = known.indices["torsion_ratio"]
+print(f"torsion ratio, camera known: {kt['value']:.3f} ± {kt['stderr']:.3f}",
+      f"(fitted view: {t:.3f} ± {se_t:.3f})")  # fmt: skip
+assert abs(known.extra["azimuth_deg"] - 45.0) < 1e-4
+assert kt["value"] is not None and abs(kt["value"] - 4.0) < 0.15 * 4.0, kt
 
 # %% [markdown]
 # ## 5. See it
