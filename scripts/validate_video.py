@@ -128,6 +128,7 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
                                 continue
                             dt = time.perf_counter() - t0
                             cm, tr = r["cm"]["value"], r["torsion_ratio"]["value"]
+                            se_cm, se_tr = r["cm"]["stderr"], r["torsion_ratio"]["stderr"]
                             rows.append(
                                 (
                                     Path(path).name,
@@ -136,9 +137,9 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
                                     noise,
                                     "given" if known else "fitted",
                                     f"{ref_cm:.3f}",
-                                    "withheld" if cm is None else f"{cm:.3f}",
+                                    "withheld" if cm is None else f"{cm:.3f} ± {se_cm:.3f}",
                                     f"{ref_tr:.3f}",
-                                    "withheld" if tr is None else f"{tr:.3f}",
+                                    "withheld" if tr is None else f"{tr:.3f} ± {se_tr:.3f}",
                                     "" if tr is None else f"{100 * (tr / ref_tr - 1):+.0f} %",
                                     f"{r['fit']['azimuth_deg']:.1f}",
                                     f"{dt:.1f}s",
