@@ -284,6 +284,32 @@ gaitfit stimuli --out all/ --controls scrambled,inverted,masked --mask-dots 13
     s.add_argument("--seed", type=int, default=0, help="random seed of the controls (default 0)")
 
 
+def _add_view(p, what: str) -> None:
+    """``--azimuth`` / ``--elevation`` of a known camera (2D inputs), ``--facing``."""
+    p.add_argument(
+        "--azimuth",
+        type=_finite,
+        default=None,
+        metavar="DEG",
+        help=f"{what}: the camera's known azimuth (0 side view from the walker's right, "
+        "90 front); held fixed in the 2D fit (default: fitted)",
+    )
+    p.add_argument(
+        "--elevation",
+        type=_finite,
+        default=None,
+        metavar="DEG",
+        help=f"{what}: the camera's known elevation (deg, positive looking down; default: fitted)",
+    )
+    p.add_argument(
+        "--facing",
+        choices=("toward", "away"),
+        default=None,
+        help="videos: the walker faces toward or away from the camera (tells the tracker "
+        "left from right; default: from occlusions)",
+    )
+
+
 def _add_analyze(sub) -> None:
     a = _add_command(
         sub,
@@ -294,6 +320,7 @@ gaitfit analyze data/synthetic/1.10-4.00.csv
 gaitfit analyze walker.avi --json -
 gaitfit analyze ../shared/data/external/cmu-mocap/02_01.c3d --json result.json
 gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
+gaitfit analyze walker.mp4 --azimuth 45 --elevation 0
 """,
     )
     a.add_argument(
@@ -328,6 +355,7 @@ gaitfit analyze a.csv b.csv c.csv --jsonl results.jsonl
         default=None,
         help="skeleton .asf for an .amc input (default: <subject>.asf beside it)",
     )
+    _add_view(a, "videos and 2D inputs")
 
 
 def _add_roundtrip(sub) -> None:
@@ -368,6 +396,18 @@ gaitfit roundtrip --pattern 0.98-0.25 --azimuth 45 --noise 3 --json -
     )
     rt.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     rt.add_argument(
+        "--elevation",
+        type=_finite,
+        default=0.0,
+        metavar="DEG",
+        help="with --azimuth: the camera's elevation (default 0)",
+    )
+    rt.add_argument(
+        "--known-view",
+        action="store_true",
+        help="with --azimuth: give the camera to the fit (as analyze --azimuth)",
+    )
+    rt.add_argument(
         "--json", default=None, metavar="FILE|-", help="write the comparison JSON; - prints it"
     )
 
@@ -383,6 +423,7 @@ gaitfit report data/synthetic/1.10-4.00.csv --out report.html
     )
     rp.add_argument("input", help="video or trajectory file")
     rp.add_argument("--out", required=True, help="the HTML page to write")
+    _add_view(rp, "a video or 2D input")
 
 
 def _add_batch(sub) -> None:
@@ -617,7 +658,15 @@ def _cmd_analyze(args) -> int:
     joints = tuple(j.strip() for j in args.joints.split(",")) if args.joints else None
     if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise GaitfitError(f"--plot {args.plot}: use a .png, .svg or .pdf file name")
-    results = analyze_inputs(args.inputs, period_s=args.period, joints=joints, asf=args.asf)
+    results = analyze_inputs(
+        args.inputs,
+        period_s=args.period,
+        joints=joints,
+        asf=args.asf,
+        azimuth_deg=args.azimuth,
+        elevation_deg=args.elevation,
+        facing=args.facing,
+    )
     if len(results) == 1 and results[0].get("error"):
         raise GaitfitError(results[0]["error"])  # nothing is written for a failed input
     _write_json_outputs(results, args.json, args.jsonl)
@@ -650,6 +699,8 @@ def _cmd_roundtrip(args) -> int:
         noise=args.noise,
         cycles=args.cycles,
         seed=args.seed,
+        elevation=args.elevation,
+        known_view=args.known_view,
     )
     if args.json is not None:
         _write_json_outputs([res], args.json, None)
@@ -663,7 +714,13 @@ def _cmd_roundtrip(args) -> int:
 def _cmd_report(args) -> int:
     from .report import write_report
 
-    write_report(args.input, args.out)
+    write_report(
+        args.input,
+        args.out,
+        azimuth_deg=args.azimuth,
+        elevation_deg=args.elevation,
+        facing=args.facing,
+    )
     print(f"wrote {args.out}")
     return 0
 

@@ -77,7 +77,9 @@ class FitResult:
     gives the whole result JSON.  ``extra``: ``autocorr`` (lag-1 r of the residuals),
     ``sigma_torso``, ``scale``, ``start`` (index of the chosen start),
     ``log_shoulder_hip_ratio`` (its stderr), ``window`` (3D: fitted frames),
-    ``azimuth_deg`` / ``elevation_deg`` (2D).
+    ``azimuth_deg`` / ``elevation_deg`` (2D, the azimuth in (-180, 180]), ``view_fixed``
+    (2D: the camera was given), ``withheld`` (2D, side/front view: the torsion ratio
+    entry before it was withheld).
     """
 
     params: WalkerParams
@@ -211,7 +213,9 @@ class FitData(eqx.Module):
 class Prior(eqx.Module):
     """The weak priors (:func:`gaitfit.fitting.objective.make_prior`): their weight
     ``w`` and the means of the limb coefficients, segment lengths, head offset and
-    widths (parameter units); ``limb_scale`` holds the higher harmonics closer."""
+    widths (parameter units); ``limb_scale`` holds the higher harmonics closer.
+    ``view`` (2D, or ``None``): a known camera, ``(2, 2)`` rows (azimuth, elevation) of
+    (value in deg, stiffness per deg; 0 = fitted), held by a stiff prior."""
 
     w: np.ndarray
     limb: np.ndarray
@@ -220,6 +224,7 @@ class Prior(eqx.Module):
     head: np.ndarray
     log_s: np.ndarray
     log_h: np.ndarray
+    view: np.ndarray | None = None
 
 
 def observed_joints(w) -> Joints:
