@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import math
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..core.trajectory import Trajectory
-from ..errors import GaitfitError
+from ..errors import GaitfitError, GaitfitWarning
 from ..fitting import FitOptions, fit
 from ..results import format_entry, result_json
 
@@ -24,6 +25,8 @@ __all__ = [
     "load_input",
     "load_for_fit",
     "fit_input",
+    "input_result",
+    "direct_block",
     "analyze_trajectory",
     "analyze_path",
     "analyze_inputs",
@@ -35,18 +38,26 @@ __all__ = [
 VIDEO_SUFFIXES = frozenset({".mp4", ".avi", ".mkv", ".mov", ".m4v", ".webm"})
 
 
-def load_input(path, *, asf=None) -> Trajectory:
-    """Read a trajectory file, or track a video into 2D image-coordinate joints."""
+def load_input(path, *, asf=None, mapping=None) -> Trajectory:
+    """Read a trajectory file, or track a video into 2D image-coordinate joints.
+
+    ``mapping`` (``--map FILE.json``): the marker mapping of a .c3d/.trc file, a JSON
+    object joint -> marker name or list of names to average."""
     path = Path(path)
     if not path.exists():
         raise GaitfitError(f"{path}: no such file")
-    if path.suffix.lower() in VIDEO_SUFFIXES:
+    suffix = path.suffix.lower()
+    if mapping is not None and suffix not in (".c3d", ".trc"):
+        raise GaitfitError(f"{path}: --map applies to marker files (.c3d, .trc)")
+    if suffix in VIDEO_SUFFIXES:
         from ..video.track import track_video
 
         return track_video(path)
     from .. import io
 
-    kwargs = {"asf": asf} if (asf is not None and path.suffix.lower() == ".amc") else {}
+    kwargs = {"asf": asf} if (asf is not None and suffix == ".amc") else {}
+    if mapping is not None:
+        kwargs["mapping"] = str(mapping)
     return io.read_trajectory(path, **kwargs)
 
 
@@ -85,7 +96,7 @@ def analyze_trajectory(
     return result_json(res, input_name)
 
 
-def load_for_fit(path, *, asf=None, facing=None) -> tuple[Trajectory, float | None]:
+def load_for_fit(path, *, asf=None, facing=None, mapping=None) -> tuple[Trajectory, float | None]:
     """``(trajectory, azimuth hint)`` of an input: a video is tracked
     (:func:`gaitfit.video.track.track_video_result`, ``facing`` ``"toward"``/``"away"``
     the camera if known) and its tracker's viewing azimuth is the hint; a trajectory
@@ -97,7 +108,7 @@ def load_for_fit(path, *, asf=None, facing=None) -> tuple[Trajectory, float | No
 
         tres = track_video_result(path, facing=facing)
         return tres.trajectory, float(tres.azimuth_deg)
-    return load_input(path, asf=asf), None
+    return load_input(path, asf=asf, mapping=mapping), None
 
 
 def fit_input(
@@ -110,13 +121,20 @@ def fit_input(
     azimuth_deg=None,
     elevation_deg=None,
     facing=None,
+    mapping=None,
 ):
     """Load (or track) and fit one input: ``(trajectory, FitResult)``; the one code path
     behind :func:`analyze_path` and :func:`gaitfit.app.report.write_report`, so they give
     identical numbers.  ``facing``: a video's walker faces ``"toward"``/``"away"`` the
     camera (the tracker's left/right; default: from occlusions).  Raises
     :class:`GaitfitError` on bad input."""
-    traj, hint = load_for_fit(path, asf=asf, facing=facing)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", GaitfitWarning)
+        traj, hint = load_for_fit(path, asf=asf, facing=facing, mapping=mapping)
+    said = [" ".join(str(w.message).split()) for w in caught if w.category is GaitfitWarning]
+    for w in caught:  # anything else goes on as it came
+        if w.category is not GaitfitWarning:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     _check_view(traj, azimuth_deg, elevation_deg)
     res = fit(
         traj,
@@ -127,7 +145,68 @@ def fit_input(
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
     )
+    res.extra["reader_warnings"] = said  # the reader's own warnings (virtual joints, ...)
     return traj, res
+
+
+#: the indices that the fit and the direct estimate are compared on (2 combined stderrs)
+_AGREE = (
+    ("cm", ("cm",)),
+    ("torsion ratio", ("torsion_ratio",)),
+    ("shoulder yaw", ("shoulder_rotation_deg", "y")),
+    ("hip yaw", ("hip_rotation_deg", "y")),
+)
+
+
+def _entry(d, keys):
+    for k in keys:
+        d = d.get(k) if isinstance(d, dict) else None
+    return d if isinstance(d, dict) else None
+
+
+def direct_block(traj: Trajectory, res, *, n_boot: int = 100) -> tuple[dict | None, list[str]]:
+    """The model-free estimate of a 3D input (:func:`gaitfit.direct.direct_indices`) on
+    the frames the fit kept, and the warnings where it and the fit disagree by more than
+    two combined standard errors.  The direct estimate reads the data alone (its own
+    period; the fit's only where it finds none), so agreement is shown, not built in."""
+    from ..direct import direct_indices
+
+    i0, i1 = res.extra.get("window") or (0, traj.n_frames)
+    part = traj.slice(int(i0), int(i1))
+    said = []
+    try:
+        d = direct_indices(part, n_boot=n_boot)
+    except GaitfitError:
+        try:
+            d = direct_indices(part, period_s=res.indices["period_s"]["value"], n_boot=n_boot)
+            said.append("direct estimate: no gait period of its own; it used the fit's")
+        except GaitfitError as e:
+            return None, [f"direct estimate not available: {' '.join(str(e).split())}"]
+    for name, keys in _AGREE:
+        a, b = _entry(res.indices, keys), _entry(d, keys)
+        if not a or not b or a.get("value") is None or b.get("value") is None:
+            continue
+        if a.get("stderr") is None or b.get("stderr") is None:
+            continue
+        se = math.hypot(a["stderr"], b["stderr"])
+        if abs(a["value"] - b["value"]) > 2.0 * se:
+            said.append(
+                f"fit and direct estimate disagree on the {name}: fit {format_entry(a)}, "
+                f"direct {format_entry(b)} (more than 2 combined standard errors; the model "
+                "may not follow this walker)"
+            )
+    return d, said
+
+
+def input_result(path, traj: Trajectory, res) -> dict:
+    """The result JSON of one fitted input (:func:`gaitfit.results.result_json`), with
+    the reader's warnings first and, for 3D input, the ``direct`` block beside the fit."""
+    d = result_json(res, str(path))
+    d["warnings"] = list(res.extra.get("reader_warnings", ())) + d["warnings"]
+    if traj.dim == 3:
+        d["direct"], said = direct_block(traj, res)
+        d["warnings"] += said
+    return d
 
 
 def analyze_path(
@@ -140,12 +219,13 @@ def analyze_path(
     azimuth_deg=None,
     elevation_deg=None,
     facing=None,
+    mapping=None,
 ) -> dict:
     """Load and fit one input file (:func:`fit_input`); raises GaitfitError on bad input.
 
     Videos are tracked first; the tracker's viewing azimuth joins the 2D multi-start,
     a known camera (``azimuth_deg`` / ``elevation_deg``, deg) is held fixed."""
-    _, res = fit_input(
+    traj, res = fit_input(
         path,
         period_s=period_s,
         joints=joints,
@@ -154,8 +234,9 @@ def analyze_path(
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
         facing=facing,
+        mapping=mapping,
     )
-    return result_json(res, str(path))
+    return input_result(path, traj, res)
 
 
 def analyze_inputs(
@@ -168,6 +249,7 @@ def analyze_inputs(
     azimuth_deg=None,
     elevation_deg=None,
     facing=None,
+    mapping=None,
 ) -> list[dict]:
     """Fit every input; a failure becomes ``{"input": path, "error": message}``."""
     results = []
@@ -183,6 +265,7 @@ def analyze_inputs(
                     azimuth_deg=azimuth_deg,
                     elevation_deg=elevation_deg,
                     facing=facing,
+                    mapping=mapping,
                 )
             )
         except GaitfitError as e:

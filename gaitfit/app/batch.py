@@ -194,15 +194,15 @@ def _worker_setup() -> None:
     _WORKER_READY = True
 
 
-def analyze_one(path: str) -> dict:
-    """Fit one input as a batch worker does; never raises: a failure is
-    ``{"input", "error"}``.  The first call in a process sets it up like a worker
+def analyze_one(path: str, *, mapping=None) -> dict:
+    """Fit one input as a batch worker does (``mapping``: ``--map`` of marker files);
+    never raises: a failure is ``{"input", "error"}``.  The first call in a process sets it up like a worker
     (thread caps if JAX is not loaded yet, :func:`gaitfit.runtime.configure`)."""
     try:
         _worker_setup()
         from .analyze import analyze_path
 
-        res = analyze_path(path)
+        res = analyze_path(path, mapping=mapping)
         res["input"] = path
         return res
     except GaitfitError as e:
@@ -470,7 +470,7 @@ def _future_result(fut, path: str) -> dict:
 
 
 # ---- entry point -------------------------------------------------------------------------
-def run_batch(inputs, *, out, resume=False, scheduler=None, workers=None) -> int:
+def run_batch(inputs, *, out, resume=False, scheduler=None, workers=None, mapping=None) -> int:
     """Fit every input on Dask and append one result line each to ``out``.
 
     Returns the exit status: 0 when every input has a result, 2 when some failed (one
@@ -504,7 +504,7 @@ def run_batch(inputs, *, out, resume=False, scheduler=None, workers=None) -> int
         ):
             from distributed import as_completed
 
-            futures = client.map(analyze_one, todo, pure=False)
+            futures = client.map(analyze_one, todo, mapping=mapping, pure=False)
             owner = {f.key: p for f, p in zip(futures, todo, strict=True)}
             try:
                 with client.as_current():

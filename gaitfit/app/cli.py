@@ -356,6 +356,7 @@ gaitfit analyze walker.mp4 --azimuth 45 --elevation 0
         help="skeleton .asf for an .amc input (default: <subject>.asf beside it)",
     )
     _add_view(a, "videos and 2D inputs")
+    _add_map_option(a)
 
 
 def _add_roundtrip(sub) -> None:
@@ -424,6 +425,7 @@ gaitfit report data/synthetic/1.10-4.00.csv --out report.html
     rp.add_argument("input", help="video or trajectory file")
     rp.add_argument("--out", required=True, help="the HTML page to write")
     _add_view(rp, "a video or 2D input")
+    _add_map_option(rp)
 
 
 def _add_batch(sub) -> None:
@@ -453,6 +455,7 @@ gaitfit batch clips/ --out results.jsonl --scheduler tcp://127.0.0.1:8786
     b.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: one per core)"
     )
+    _add_map_option(b)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -666,6 +669,7 @@ def _cmd_analyze(args) -> int:
         azimuth_deg=args.azimuth,
         elevation_deg=args.elevation,
         facing=args.facing,
+        mapping=args.map,
     )
     if len(results) == 1 and results[0].get("error"):
         raise GaitfitError(results[0]["error"])  # nothing is written for a failed input
@@ -720,6 +724,7 @@ def _cmd_report(args) -> int:
         azimuth_deg=args.azimuth,
         elevation_deg=args.elevation,
         facing=args.facing,
+        mapping=args.map,
     )
     print(f"wrote {args.out}")
     return 0
@@ -734,6 +739,7 @@ def _cmd_batch(args) -> int:
         resume=args.resume,
         scheduler=args.scheduler,
         workers=args.workers,
+        mapping=args.map,
     )
 
 

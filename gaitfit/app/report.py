@@ -180,6 +180,7 @@ def write_report(
     azimuth_deg=None,
     elevation_deg=None,
     facing=None,
+    mapping=None,
 ) -> Path:
     """Analyse ``input_path`` and write one self-contained HTML page to ``out_html``.
 
@@ -188,8 +189,7 @@ def write_report(
     and that fit feeds the plots.  ``azimuth_deg`` / ``elevation_deg``: a known camera.  Raises
     :class:`~gaitfit.errors.GaitfitError` on bad input, before anything is written.
     """
-    from ..results import result_json
-    from .analyze import fit_input
+    from .analyze import fit_input, input_result
 
     out = Path(out_html)
     if out.exists() and out.is_dir():
@@ -202,9 +202,10 @@ def write_report(
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
         facing=facing,
+        mapping=mapping,
     )
-    # the result JSON exactly as analyze_trajectory builds it (one fit, shared with plots)
-    result = result_json(res, str(input_path))
+    # the result JSON exactly as analyze_path builds it (one fit, shared with plots)
+    result = input_result(input_path, traj, res)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         page = report_html(result, _plots(traj, res, result))

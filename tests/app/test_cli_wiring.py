@@ -110,3 +110,55 @@ def test_track_facing_option_mirrors_an_unoccluded_video(tmp_path):
     ra, la = JOINTS.index("r_ankle"), JOINTS.index("l_ankle")
     assert np.nanmax(np.abs(a[:, ra] - b[:, la])) < 1e-6
     assert np.nanmax(np.abs(a[:, ra] - a[:, la])) > 5.0
+
+
+def _analyze(capfd, args) -> dict:
+    capfd.readouterr()
+    rc = main(["analyze", *map(str, args), "--json", "-"])
+    cap = capfd.readouterr()
+    assert rc == 0, cap.err
+    assert cap.err == ""
+    return json.loads(cap.out)
+
+
+def test_analyze_gives_the_direct_estimate_beside_the_fit_for_3d(capfd):
+    res = _analyze(capfd, [WALKER])
+    d = res["direct"]
+    assert d["method"] == "direct"
+    for k in ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s"):
+        assert set(d[k]) == {"value", "stderr"}
+    # a thesis walker: both read back its own torsion ratio 4 (Table 4's 1.10-4.00)
+    assert d["torsion_ratio"]["value"] == pytest.approx(4.0, rel=1e-3)
+    assert res["torsion_ratio"]["value"] == pytest.approx(4.0, rel=1e-2)
+    assert not any("disagree" in w for w in res["warnings"])
+
+
+def test_analyze_of_a_video_has_no_direct_block(capfd):
+    res = _analyze(capfd, [REPO / "data" / "synthetic" / "videos" / "1.10-4.00_az45.mkv"])
+    assert "direct" not in res and -180 < res["fit"]["azimuth_deg"] <= 180
+
+
+def test_custom_marker_mapping_from_the_command_line(tmp_path, capfd):
+    """A TRC whose markers no built-in set knows: refused with what to do, then fitted
+    with --map, to the same numbers as the same walker with canonical names."""
+    canon = tmp_path / "walker.trc"
+    assert main(["synth", "--pattern", "1.10-4.00", "--cycles", "3", "--out", str(canon)]) == 0
+    lines = canon.read_text().splitlines(keepends=True)
+    names = lines[3].rstrip("\n").split("\t")
+    mapping = {}
+    for i, n in enumerate(names):
+        if n and n not in ("Frame#", "Time"):
+            mapping[n] = f"Dot{len(mapping) + 1:02d}"
+            names[i] = mapping[n]
+    odd = tmp_path / "odd.trc"
+    odd.write_text("".join(lines[:3]) + "\t".join(names) + "\n" + "".join(lines[4:]))
+    capfd.readouterr()
+    assert main(["analyze", str(odd), "--json", "-"]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--map FILE.json" in err[0]
+    m = tmp_path / "map.json"
+    m.write_text(json.dumps(mapping))
+    got = _analyze(capfd, [odd, "--map", m])
+    want = _analyze(capfd, [canon])
+    for k in ("cm", "torsion_ratio", "shoulder_hip_ratio"):
+        assert got[k]["value"] == pytest.approx(want[k]["value"], rel=1e-9), k

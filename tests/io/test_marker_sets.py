@@ -174,9 +174,11 @@ def test_gait2354_trc_analyze_without_mapping(opensim_trial):
         timeout=600,
     )
     assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stderr == ""  # the reader's warnings go into the result, not onto stderr
     res = json.loads(run.stdout)
     res = res[0] if isinstance(res, list) else res
     assert "error" not in res
+    assert any("virtual" in w.lower() or "regression" in w.lower() for w in res["warnings"])
     assert res["fit"]["units"] == "mm" and res["fit"]["frames"] > 100
     # hip yaw read off virtual hip centres: the walker's own 1.63 deg
     hy = res["hip_rotation_deg"]["y"]["value"]
