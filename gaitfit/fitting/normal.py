@@ -90,6 +90,15 @@ def param_groups(theta, data: FitData, zlive=None):
     if dim == 3:
         add([Z3.HEADING], None, B, offset["heading"] + np.arange(nb))
     add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
+    if "torso_q" in theta:  # the flexible torso (forward.FLEX_KEYS), deg -> rad
+        oq = offset["torso_q"] + np.arange(8).reshape(2, 4)  # rows shoulder, hip
+        sh0, hp0 = Z.SHOULDER.start, Z.HIP.start
+        add([sh0, hp0], None, _D2R * cs[:, None], oq[:, 0:1])  # roll: cos f
+        add([sh0 + 1, hp0 + 1], None, _D2R * sn[:, None], oq[:, 1:2])  # yaw: sin f
+        add([sh0 + 2, hp0 + 2], None, _D2R * jnp.stack([cs, sn], -1), oq[:, 2:4])  # pitch
+        w2 = 2 * TWO_PI * phi
+        b2 = _D2R * jnp.stack([jnp.cos(w2), jnp.sin(w2)], -1)
+        add(np.r_[_range(Z.SHOULDER), _range(Z.HIP)], None, b2, offset["torso_h2"] + np.arange(12))
     add(
         [nz],
         None,

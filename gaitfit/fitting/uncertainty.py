@@ -30,6 +30,7 @@ from .problem import FitData
 
 __all__ = [
     "covariance",
+    "first_harmonic",
     "derived",
     "index_entry",
     "unreliable_hips",
@@ -76,10 +77,30 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int):
     return cov, flat, rho, float(np.sqrt(s2)), active
 
 
+def first_harmonic(th, part: str, axis: int) -> tuple[float, dict]:
+    """The rotation index about ``axis`` (0 roll, 1 yaw) of ``part`` (``"s"`` shoulder,
+    ``"h"`` hip): the first-harmonic amplitude at the gait frequency of that line's
+    angle in the body frame (deg), ``sqrt(a^2 + q^2)`` of Table 2's amplitude ``a`` and
+    the flexible model's quadrature term ``q`` (:data:`~.forward.FLEX_KEYS`); ``|a|``
+    for the thesis's model.  Returns ``(value, {(leaf, flat index in leaf): d/d})``."""
+    a = float(np.asarray(th["rot_" + part])[axis])
+    if "torso_q" not in th:
+        return abs(a), {("rot_" + part, axis): float(np.sign(a)) or 1.0}
+    row = 0 if part == "s" else 1
+    q = float(np.asarray(th["torso_q"])[row, axis])
+    A = math.hypot(a, q)
+    if A < 1e-12:
+        return 0.0, {("rot_" + part, axis): 1.0}
+    return A, {("rot_" + part, axis): a / A, ("torso_q", 4 * row + axis): q / A}
+
+
 def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
     """Derived indices and their gradients (10, P) w.r.t. the flat parameter vector
     (delta method): rows cm, torsion ratio, s/h, period, shoulder rotation x y z, hip
-    rotation x y z.  Analytic: the indices depend on a handful of leaves."""
+    rotation x y z.  The x and y rotations are first-harmonic amplitudes
+    (:func:`first_harmonic`), z the constant pitch; the torsion ratio is shoulder yaw
+    over hip yaw (Table 2's ``a_y / b_y`` for the thesis's model).  Analytic: the
+    indices depend on a handful of leaves."""
     offsets, o = {}, 0  # ravel_pytree order: sorted keys, each leaf raveled
     for k in sorted(th):
         n = int(np.size(th[k]))
@@ -88,28 +109,36 @@ def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
     assert o == flat_size
     ls, lh, lT = (float(np.asarray(th[k])) for k in ("log_s", "log_h", "log_T"))
     s, h, T = math.exp(ls), math.exp(lh), math.exp(lT)
-    a, b = float(np.asarray(th["rot_s"])[1]), float(np.asarray(th["rot_h"])[1])
     rs, rh = np.asarray(th["rot_s"], float), np.asarray(th["rot_h"], float)
+    amp = {(p, k): first_harmonic(th, p, k) for p in "sh" for k in range(2)}
+    A, B = amp[("s", 1)][0], amp[("h", 1)][0]
     vals = {
         "cm": s / (s + h),
-        "torsion_ratio": abs(a) / max(abs(b), 1e-300),
+        "torsion_ratio": A / max(B, 1e-300),
         "shoulder_hip_ratio": s / h,
         "period_s": T,
-        "rot_s": np.concatenate([np.abs(rs[:2]), rs[2:]]),
-        "rot_h": np.concatenate([np.abs(rh[:2]), rh[2:]]),
+        "rot_s": np.array([amp[("s", 0)][0], A, rs[2]]),
+        "rot_h": np.array([amp[("h", 0)][0], B, rh[2]]),
     }
     G = np.zeros((10, flat_size))
+
+    def put(row, grads, factor=1.0):
+        for (leaf, i), d in grads.items():
+            G[row, offsets[leaf][i]] += factor * d
+
     i_s, i_h, i_T = offsets["log_s"][0], offsets["log_h"][0], offsets["log_T"][0]
     G[0, i_s] = s * h / (s + h) ** 2
     G[0, i_h] = -s * h / (s + h) ** 2
-    G[1, offsets["rot_s"][1]] = np.sign(a) / max(abs(b), 1e-300)
-    G[1, offsets["rot_h"][1]] = -abs(a) * np.sign(b) / max(b * b, 1e-300)
+    put(1, amp[("s", 1)][1], 1.0 / max(B, 1e-300))
+    put(1, amp[("h", 1)][1], -A / max(B * B, 1e-300))
     G[2, i_s] = s / h
     G[2, i_h] = -s / h
     G[3, i_T] = T
-    for k in range(3):
-        G[4 + k, offsets["rot_s"][k]] = np.sign(rs[k]) if k < 2 else 1.0
-        G[7 + k, offsets["rot_h"][k]] = np.sign(rh[k]) if k < 2 else 1.0
+    for k in range(2):
+        put(4 + k, amp[("s", k)][1])
+        put(7 + k, amp[("h", k)][1])
+    G[6, offsets["rot_s"][2]] = 1.0
+    G[9, offsets["rot_h"][2]] = 1.0
     return vals, G
 
 
@@ -184,6 +213,12 @@ def fitted_walker(th):
     WalkerParams' user-facing ">= 0" check), in the data's length units."""
     keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
     keep = {k: np.asarray(v) for k, v in keep.items()}
+    for part in "sh":  # the flexible model: the signed first-harmonic amplitudes
+        rot = np.array(keep["rot_" + part], float)
+        for k in range(2):
+            sign = -1.0 if rot[k] < 0 else 1.0
+            rot[k] = sign * first_harmonic(th, part, k)[0]
+        keep["rot_" + part] = rot
     safe = {**keep, "rot_s": np.abs(keep["rot_s"]), "rot_h": np.abs(keep["rot_h"])}
     return eqx.tree_at(
         lambda w: (w.shoulder_rotation_deg, w.hip_rotation_deg),

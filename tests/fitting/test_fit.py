@@ -89,6 +89,9 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
     if dim == 3:
         theta, data, *_ = F.setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
         theta["tilt"] = np.array([0.05, -0.03])
+        rng = np.random.default_rng(1)  # the flexible torso (issue 13) away from zero
+        theta["torso_q"] = rng.normal(size=(2, 4)) * 3.0
+        theta["torso_h2"] = rng.normal(size=(6, 2)) * 2.0
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
@@ -118,6 +121,8 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
     if dim == 3:
         theta, data, *_ = F.setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
         theta["tilt"] = np.array([0.04, 0.02])
+        theta["torso_q"] = np.random.default_rng(2).normal(size=(2, 4)) * 3.0
+        theta["torso_h2"] = np.random.default_rng(4).normal(size=(6, 2)) * 2.0
     else:
         uv = np.asarray(project(Camera(azimuth_deg=40.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
