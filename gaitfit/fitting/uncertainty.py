@@ -26,9 +26,12 @@ from ..indices import cutting_torsion_index
 from ..model.walker import body_joints
 from . import diagnostics as dg
 from .forward import walker_of
+from .normal import frame_scores
 from .problem import FitData
 
 __all__ = [
+    "HAC_CYCLES",
+    "newey_west",
     "covariance",
     "first_harmonic",
     "derived",
@@ -41,11 +44,33 @@ __all__ = [
 ]
 
 
-def covariance(th, data: FitData, Hd, r, T_real: int, dim: int):
+#: Newey-West bandwidth of the HAC covariance, in gait cycles (Bartlett kernel)
+HAC_CYCLES = 0.5
+
+
+def newey_west(S: np.ndarray, lags: int) -> np.ndarray:
+    """Newey-West long-run covariance ``sum_l k(l) (G_l + G_l^T)`` of the rows of ``S``
+    (T, P) (Bartlett weights ``k(l) = 1 - l / (lags + 1)``, ``G_l = S[l:]^T S[:-l]``)."""
+    om = S.T @ S
+    for lag in range(1, min(lags, S.shape[0] - 1) + 1):
+        G = S[lag:].T @ S[:-lag]
+        om += (1.0 - lag / (lags + 1.0)) * (G + G.T)
+    return om
+
+
+def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
     """Covariance of the flat parameters from the data-only Gauss-Newton matrix ``Hd``
     and the plain residuals ``r``.  Returns ``(cov, flat, rho, sigma, active)``: the
     lag-1 autocorrelation ``rho`` (clipped to [0, 0.95]), the residual SD ``sigma``
-    (torso units) and the mask of parameters some datum depends on."""
+    (torso units) and the mask of parameters some datum depends on.
+
+    With ``scores`` (T, P), the per-frame scores ``J_t^T r_t``
+    (:func:`gaitfit.fitting.normal.frame_scores`), the covariance is the HAC sandwich
+    ``H^-1 Omega H^-1`` with ``Omega`` the Newey-West sum of the scores over
+    :data:`HAC_CYCLES` of a cycle (residuals correlated in time, as the misfit of a
+    model to a real walker is, leave it honest), times ``n / dof``; without, the
+    former ``s^2 (1 + rho) / (1 - rho) H^-1``.
+    """
     flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
     Hd = np.asarray(Hd)
     w = np.repeat(np.asarray(data.w).reshape(-1), dim) > 0
@@ -73,7 +98,15 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int):
     inv = (evecs / np.maximum(evals, floor)) @ evecs.T
     cov = np.zeros((Hd.shape[0], Hd.shape[0]))
     idx = np.where(active)[0]
-    cov[np.ix_(idx, idx)] = inv * s2 * infl
+    if scores is None:
+        cov[np.ix_(idx, idx)] = inv * s2 * infl
+    else:
+        t = np.asarray(data.t)
+        dt = float(np.median(np.diff(t[:T_real]))) if T_real > 1 else 1.0
+        lags = max(1, int(round(HAC_CYCLES * math.exp(float(th["log_T"])) / dt)))
+        S = np.asarray(scores)[:T_real][:, active]
+        om = newey_west(S, lags) * (n / dof)
+        cov[np.ix_(idx, idx)] = inv @ om @ inv
     return cov, flat, rho, float(np.sqrt(s2)), active
 
 
@@ -199,6 +232,9 @@ def hip_pitch_check(value, stderr, var, h_ii, rho, sigma) -> dg.Diagnostic | Non
     return None
 
 
+_scores = jax.jit(frame_scores)
+
+
 @eqx.filter_jit
 def _side_cycle(wp):
     """The walker's joints over one cycle (120 phases), body axes: one compiled call
@@ -239,11 +275,14 @@ class Assessment(NamedTuple):
     walker: object
 
 
-def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
+def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -> Assessment:
     """Covariance, indices with stderr and the identifiability flags of a finished
-    :class:`~.solver.Run`."""
+    :class:`~.solver.Run`.  ``hac`` (default: for 3D data): the HAC covariance
+    (:func:`covariance`); the 2D fits keep the inflated one."""
+    hac = dim == 3 if hac is None else hac
     th, r, J = run.theta, run.residuals, run.H_data
-    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim)
+    scores = _scores(jax.tree.map(jnp.asarray, th), data) if hac else None
+    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores)
     vals, jac = derived(th, flat.size)
     se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
     # an index resting on a parameter that no fitted datum depends on (the shoulder yaw
@@ -264,11 +303,15 @@ def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
     se_logit = float(np.sqrt(max(g_logit @ cov @ g_logit, 0.0)))
     cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05 or se_logit > 0.25
     rs_y, rh_y = float(vals["rot_s"][1]), float(vals["rot_h"][1])
-    tr_null = (
-        not np.isfinite(se["torsion_ratio"])
-        or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
-        or rh_y < 1e-6
-    )
+    if dim == 3:  # HAC stderrs: null only what the data cannot determine at all (the
+        # hip yaw not resolved from zero leaves the ratio undefined); else value +- stderr
+        tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6 or se_rh[1] > rh_y
+    else:
+        tr_null = (
+            not np.isfinite(se["torsion_ratio"])
+            or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
+            or rh_y < 1e-6
+        )
     shr_null = (
         not np.isfinite(se["shoulder_hip_ratio"])
         or se["shoulder_hip_ratio"] > 0.25
@@ -315,8 +358,8 @@ def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
             for i, ax in enumerate("xyz")
         }
 
-    yaw_s_null = se_rs[1] > max(2.0, abs(rs_y))
-    yaw_h_null = se_rh[1] > max(2.0, abs(rh_y))
+    yaw_s_null = dim != 3 and se_rs[1] > max(2.0, abs(rs_y))
+    yaw_h_null = dim != 3 and se_rh[1] > max(2.0, abs(rh_y))
     hip_null = "xyz" if hips else ("y" if yaw_h_null else "") + ("z" if pitch else "")
     indices = {
         "cm": index_entry(vals["cm"], se["cm"], null=cm_null),
