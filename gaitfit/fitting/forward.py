@@ -36,6 +36,7 @@ __all__ = [
     "FLEX_KEYS",
     "with_flex",
     "torso_angles",
+    "axial_angles",
     "walker_of",
     "phase_terms",
     "frame_z",
@@ -73,8 +74,10 @@ def walker_of(theta) -> WalkerParams:
 #: ``torso_q`` (2, 4) rows shoulder, hip; columns roll cos f, yaw sin f, pitch cos f,
 #: pitch sin f (deg): the quadrature terms that free the first harmonic's phase;
 #: ``torso_h2`` (6, 2) rows shoulder roll, yaw, pitch, hip roll, yaw, pitch; columns
-#: cos 2f, sin 2f (deg): the second harmonic.  All zero is Table 2 exactly.
-FLEX_KEYS = ("torso_q", "torso_h2")
+#: cos 2f, sin 2f (deg): the second harmonic; ``axial`` (2, 3) rows right, left femur;
+#: columns const, cos f, sin f (deg): the femurs' axial rotation (z ``AXIAL``).  All zero
+#: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
+FLEX_KEYS = ("torso_q", "torso_h2", "axial")
 
 
 def with_flex(theta) -> dict:
@@ -82,7 +85,17 @@ def with_flex(theta) -> dict:
     th = dict(theta)
     th.setdefault("torso_q", np.zeros((2, 4)))
     th.setdefault("torso_h2", np.zeros((6, 2)))
+    th.setdefault("axial", np.zeros((2, 3)))
     return th
+
+
+def axial_angles(theta, phi):
+    """(T, 2) right and left femur axial angles in deg (zero without ``axial``)."""
+    if "axial" not in theta:
+        return jnp.zeros(phi.shape + (2,))
+    w = TWO_PI * phi
+    b = jnp.stack([jnp.ones_like(w), jnp.cos(w), jnp.sin(w)], -1)
+    return b @ theta["axial"].T
 
 
 def torso_angles(theta, phi):
@@ -142,7 +155,7 @@ def frame_z(theta, data: FitData, dim: int):
         x = jnp.atleast_1d(x)
         return jnp.broadcast_to(x, (n, x.shape[0]))
 
-    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, OSC, SCALE, placement
+    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL, OSC, SCALE, placement
     cols = [
         torso,
         limb,
@@ -150,6 +163,7 @@ def frame_z(theta, data: FitData, dim: int):
         rep(jnp.exp(theta["log_h"])),
         rep(jnp.exp(theta["log_seg"])),
         rep(theta["head"]),
+        jnp.deg2rad(axial_angles(theta, phi)),
         _osc(theta, phi),
         rep(jnp.exp(theta["log_L"])),
     ]
@@ -193,15 +207,17 @@ def dz_dphi(theta, data: FitData, nz: int):
     # torso_angles is elementwise in phi: one JVP with unit tangent is d/dphi per frame
     _, d_torso = jax.jvp(lambda p: torso_angles(theta, p), (phi,), (jnp.ones_like(phi),))
     dz = dz.at[:, 0:6].set(_D2R * d_torso)
+    _, d_ax = jax.jvp(lambda p: axial_angles(theta, p), (phi,), (jnp.ones_like(phi),))
+    dz = dz.at[:, Z.AXIAL].set(_D2R * d_ax)
     dz = dz.at[:, Z.LIMB].set(_D2R * (dbasis @ theta["limb"].reshape(16, -1).T))
     return dz.at[:, Z.OSC].set(db4 @ theta["osc"].T)
 
 
 def world3(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 40).
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 42).
 
-    ``joints`` and ``cols`` (static; local z columns, default all 30) restrict the
-    output to those joints and to the columns ``cols + (30..39)``."""
+    ``joints`` and ``cols`` (static; local z columns, default all 32) restrict the
+    output to those joints and to the columns ``cols + (32..41)``."""
     X, Jl = local_joints_and_jacobian(z, joints, cols)
     nj = len(joints)
     osc, L = z[Z3.OSC], z[Z3.SCALE]
@@ -226,7 +242,7 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
 
 
 def world2(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 38)
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 40)
     (``joints``, ``cols``: as :func:`world3`)."""
     del R_align
     X, Jl = local_joints_and_jacobian(z, joints, cols)

@@ -99,6 +99,9 @@ def param_groups(theta, data: FitData, zlive=None):
         w2 = 2 * TWO_PI * phi
         b2 = _D2R * jnp.stack([jnp.cos(w2), jnp.sin(w2)], -1)
         add(np.r_[_range(Z.SHOULDER), _range(Z.HIP)], None, b2, offset["torso_h2"] + np.arange(12))
+    if "axial" in theta:  # femur axial rotation (2, 3): const, cos f, sin f (deg)
+        b3 = _D2R * jnp.stack([one, cs, sn], -1)
+        add(_range(Z.AXIAL), None, b3, offset["axial"] + np.arange(6))
     add(
         [nz],
         None,

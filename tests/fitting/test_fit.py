@@ -14,7 +14,7 @@ from jax.flatten_util import ravel_pytree
 import gaitfit.fitting as F
 from gaitfit import GaitfitError, Trajectory
 from gaitfit.core.params import WalkerParams
-from gaitfit.core.rotations import tilt
+from gaitfit.core.rotations import tilt, torso_rotation
 from gaitfit.fitting import diagnostics as dg
 from gaitfit.fitting import reference as ref
 from gaitfit.model.camera import Camera, project
@@ -44,16 +44,33 @@ def _random_local_z(seed):
     rng = np.random.default_rng(seed)
     return jnp.asarray(
         np.concatenate(
-            [rng.normal(scale=0.3, size=22), [0.9, 0.7], [0.77, 0.8, 0.59, 0.5], [0.6, 0.06]]
+            [
+                rng.normal(scale=0.3, size=22),
+                [0.9, 0.7],
+                [0.77, 0.8, 0.59, 0.5],
+                [0.6, 0.06],
+                rng.normal(scale=0.2, size=2),
+            ]
         )
     )
 
 
+def _axis_rotation(axis, angle):
+    """Rodrigues' rotation matrix about the unit ``axis``."""
+    K = jnp.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return jnp.eye(3) + jnp.sin(angle) * K + (1 - jnp.cos(angle)) * K @ K
+
+
 def _model_joints(z):
-    """gaitfit.model.walker's joints as a function of the local z vector (the autodiff side)."""
-    return joints_from_angles(
-        z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2), z[24:28], z[28:30]
-    )
+    """gaitfit.model.walker's joints as a function of the local z vector (the autodiff
+    side); the femur axial angles z[30:32] turn the knee and ankle about the pelvis's
+    vertical through the hip joint (Rodrigues, written separately from the kinematics)."""
+    X = joints_from_angles(z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2), z[24:28], z[28:30])
+    up = torso_rotation(z[3], z[4], z[5])[:, 1]
+    for hip, below, a in ((7, [9, 11], z[30]), (8, [10, 12], z[31])):
+        R = _axis_rotation(up, a)
+        X = X.at[jnp.array(below)].set(X[hip] + (X[jnp.array(below)] - X[hip]) @ R.T)
+    return X
 
 
 def test_kinematic_jacobian_matches_autodiff():
@@ -78,7 +95,7 @@ def test_kinematics_of_a_joint_subset_are_the_rows_of_the_full_ones():
         Xs, Js = local_joints_and_jacobian(z, joints, cols)
         np.testing.assert_allclose(np.asarray(Xs), X[list(joints)], atol=1e-14)
         np.testing.assert_allclose(np.asarray(Js), J[list(joints)][..., list(cols)], atol=1e-12)
-        dead = [c for c in range(30) if c not in cols]
+        dead = [c for c in range(32) if c not in cols]
         assert not np.any(J[list(joints)][..., dead]), joints
     assert live_columns((1, 2, 7, 8)) == (0, 1, 2, 3, 4, 5, 22, 23)
 
@@ -92,6 +109,7 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
         rng = np.random.default_rng(1)  # the flexible torso (issue 13) away from zero
         theta["torso_q"] = rng.normal(size=(2, 4)) * 3.0
         theta["torso_h2"] = rng.normal(size=(6, 2)) * 2.0
+        theta["axial"] = rng.normal(size=(2, 3)) * 5.0
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
@@ -123,6 +141,7 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
         theta["tilt"] = np.array([0.04, 0.02])
         theta["torso_q"] = np.random.default_rng(2).normal(size=(2, 4)) * 3.0
         theta["torso_h2"] = np.random.default_rng(4).normal(size=(6, 2)) * 2.0
+        theta["axial"] = np.random.default_rng(5).normal(size=(2, 3)) * 5.0
     else:
         uv = np.asarray(project(Camera(azimuth_deg=40.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
