@@ -75,9 +75,11 @@ def walker_of(theta) -> WalkerParams:
 #: pitch sin f (deg): the quadrature terms that free the first harmonic's phase;
 #: ``torso_h2`` (6, 2) rows shoulder roll, yaw, pitch, hip roll, yaw, pitch; columns
 #: cos 2f, sin 2f (deg): the second harmonic; ``axial`` (2, 3) rows right, left femur;
-#: columns const, cos f, sin f (deg): the femurs' axial rotation (z ``AXIAL``).  All zero
+#: columns const, cos f, sin f (deg): the femurs' axial rotation (z ``AXIAL``);
+#: ``seg_asym`` (4,): femur, tibia, humerus, ulna asymmetry ``d`` (right ``L (1 + d)``,
+#: left ``L (1 - d)``; z ``ASYM``).  All zero
 #: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
-FLEX_KEYS = ("torso_q", "torso_h2", "axial")
+FLEX_KEYS = ("torso_q", "torso_h2", "axial", "seg_asym")
 
 
 def with_flex(theta) -> dict:
@@ -86,6 +88,7 @@ def with_flex(theta) -> dict:
     th.setdefault("torso_q", np.zeros((2, 4)))
     th.setdefault("torso_h2", np.zeros((6, 2)))
     th.setdefault("axial", np.zeros((2, 3)))
+    th.setdefault("seg_asym", np.zeros(4))
     return th
 
 
@@ -155,7 +158,7 @@ def frame_z(theta, data: FitData, dim: int):
         x = jnp.atleast_1d(x)
         return jnp.broadcast_to(x, (n, x.shape[0]))
 
-    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL, OSC, SCALE, placement
+    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL, ASYM, OSC, SCALE, placement
     cols = [
         torso,
         limb,
@@ -164,6 +167,7 @@ def frame_z(theta, data: FitData, dim: int):
         rep(jnp.exp(theta["log_seg"])),
         rep(theta["head"]),
         jnp.deg2rad(axial_angles(theta, phi)),
+        rep(theta["seg_asym"]) if "seg_asym" in theta else jnp.zeros((n, 4)),
         _osc(theta, phi),
         rep(jnp.exp(theta["log_L"])),
     ]
@@ -214,10 +218,10 @@ def dz_dphi(theta, data: FitData, nz: int):
 
 
 def world3(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 42).
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 46).
 
-    ``joints`` and ``cols`` (static; local z columns, default all 32) restrict the
-    output to those joints and to the columns ``cols + (32..41)``."""
+    ``joints`` and ``cols`` (static; local z columns, default all 36) restrict the
+    output to those joints and to the columns ``cols + (36..45)``."""
     X, Jl = local_joints_and_jacobian(z, joints, cols)
     nj = len(joints)
     osc, L = z[Z3.OSC], z[Z3.SCALE]
@@ -242,7 +246,7 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
 
 
 def world2(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 40)
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 44)
     (``joints``, ``cols``: as :func:`world3`)."""
     del R_align
     X, Jl = local_joints_and_jacobian(z, joints, cols)

@@ -123,6 +123,8 @@ def param_groups(theta, data: FitData, zlive=None):
     sc += [("log_seg", i, Z.SEG.start + i, one * jnp.exp(theta["log_seg"][i])) for i in range(4)]
     sc += [("head", 0, Z.HEAD.start, one), ("head", 1, Z.HEAD.start + 1, one)]
     sc += [("log_L", 0, Z.SCALE, one * jnp.exp(theta["log_L"]))]
+    if "seg_asym" in theta:
+        sc += [("seg_asym", i, Z.ASYM.start + i, one) for i in range(4)]
     if dim == 3:
         sc += [("tilt", 0, Z3.TILT.start, one), ("tilt", 1, Z3.TILT.start + 1, one)]
     else:

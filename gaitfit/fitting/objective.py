@@ -54,6 +54,8 @@ PRIOR_SD = {
     "torso_h2": 5.0,
     # femur axial rotation (deg, mean 0 = Table 3's y = 0); real walkers 5-10 deg
     "axial": 15.0,
+    # segment-length asymmetry d (right L (1 + d), left L (1 - d)); real: a few %
+    "seg_asym": 0.05,
 }
 
 
@@ -85,7 +87,11 @@ def prior_residuals(theta, prior: Prior):
     r_head = (theta["head"] - prior.head) / sd["head"]
     r_osc = theta["osc"].reshape(-1) / sd["osc"]
     r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
-    r_flex = [theta[k].reshape(-1) / sd[k] for k in ("torso_q", "torso_h2", "axial") if k in theta]
+    r_flex = [
+        theta[k].reshape(-1) / sd[k]
+        for k in ("torso_q", "torso_h2", "axial", "seg_asym")
+        if k in theta
+    ]
     r_wid = jnp.stack(
         [
             (theta["log_s"] - prior.log_s) / sd["log_s"],
@@ -154,7 +160,18 @@ def add_prior(theta, prior: Prior, H, g):
     in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
     w, sd = prior.w, PRIOR_SD
     coef = {"limb": w * prior.limb_scale / sd["limb"]}
-    for k in ("log_seg", "head", "osc", "tilt", "log_s", "log_h", "torso_q", "torso_h2", "axial"):
+    for k in (
+        "log_seg",
+        "head",
+        "osc",
+        "tilt",
+        "log_s",
+        "log_h",
+        "torso_q",
+        "torso_h2",
+        "axial",
+        "seg_asym",
+    ):
         if k in theta:
             coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
     mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}

@@ -76,6 +76,8 @@ def predict_and_jac(theta, data: FitData):
         )
         b2 = jnp.stack([jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)], -1)
         blocks["torso_h2"] = jnp.einsum("tjda,tk->tjdak", Jt, b2).reshape(lead + (-1,))
+    if "seg_asym" in theta:
+        blocks["seg_asym"] = Jz[..., Z.ASYM]
     if "axial" in theta:
         b3 = d2r * jnp.stack([jnp.ones_like(cs), cs, sn], -1)
         blocks["axial"] = jnp.einsum("tjda,tk->tjdak", Jz[..., Z.AXIAL], b3).reshape(lead + (-1,))

@@ -154,10 +154,18 @@ def realistic_positions(w: RealisticWalker, times) -> np.ndarray:
 
 
 def realistic_trajectory(
-    w: RealisticWalker, *, fps: float = 60.0, cycles: float = 4.0, torso_mm: float = 500.0
+    w: RealisticWalker,
+    *,
+    fps: float = 60.0,
+    cycles: float = 4.0,
+    duration_s: float | None = None,
+    torso_mm: float = 500.0,
 ) -> Trajectory:
-    """The walker sampled into a :class:`Trajectory` in millimetres (torso ``torso_mm``)."""
-    times = np.arange(int(round(cycles * w.period_s * fps))) / fps
+    """The walker sampled into a :class:`Trajectory` in millimetres (torso ``torso_mm``),
+    ``cycles`` gait cycles or ``duration_s`` seconds (a fixed frame count: batches of
+    fits then share one compiled shape)."""
+    dur = cycles * w.period_s if duration_s is None else duration_s
+    times = np.arange(int(round(dur * fps))) / fps
     pos = realistic_positions(w, times) * torso_mm
     return Trajectory(
         positions=pos, times=times, joints=JOINTS, fps=fps, units="mm", coords="world"

@@ -50,6 +50,7 @@ def _random_local_z(seed):
                 [0.77, 0.8, 0.59, 0.5],
                 [0.6, 0.06],
                 rng.normal(scale=0.2, size=2),
+                rng.normal(scale=0.05, size=4),
             ]
         )
     )
@@ -63,9 +64,13 @@ def _axis_rotation(axis, angle):
 
 def _model_joints(z):
     """gaitfit.model.walker's joints as a function of the local z vector (the autodiff
-    side); the femur axial angles z[30:32] turn the knee and ankle about the pelvis's
+    side, per-side segment lengths z[24:28] (1 +- z[32:36])); the femur axial angles z[30:32] turn the knee and ankle about the pelvis's
     vertical through the hip joint (Rodrigues, written separately from the kinematics)."""
-    X = joints_from_angles(z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2), z[24:28], z[28:30])
+    args = (z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2))
+    X = joints_from_angles(*args, z[24:28] * (1 + z[32:36]), z[28:30])  # right lengths
+    Xl = joints_from_angles(*args, z[24:28] * (1 - z[32:36]), z[28:30])  # left lengths
+    left = jnp.array([2, 4, 6, 8, 10, 12])
+    X = X.at[left].set(Xl[left])
     up = torso_rotation(z[3], z[4], z[5])[:, 1]
     for hip, below, a in ((7, [9, 11], z[30]), (8, [10, 12], z[31])):
         R = _axis_rotation(up, a)
@@ -95,7 +100,7 @@ def test_kinematics_of_a_joint_subset_are_the_rows_of_the_full_ones():
         Xs, Js = local_joints_and_jacobian(z, joints, cols)
         np.testing.assert_allclose(np.asarray(Xs), X[list(joints)], atol=1e-14)
         np.testing.assert_allclose(np.asarray(Js), J[list(joints)][..., list(cols)], atol=1e-12)
-        dead = [c for c in range(32) if c not in cols]
+        dead = [c for c in range(36) if c not in cols]
         assert not np.any(J[list(joints)][..., dead]), joints
     assert live_columns((1, 2, 7, 8)) == (0, 1, 2, 3, 4, 5, 22, 23)
 
@@ -110,6 +115,7 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
         theta["torso_q"] = rng.normal(size=(2, 4)) * 3.0
         theta["torso_h2"] = rng.normal(size=(6, 2)) * 2.0
         theta["axial"] = rng.normal(size=(2, 3)) * 5.0
+        theta["seg_asym"] = rng.normal(size=4) * 0.03
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
@@ -142,6 +148,7 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
         theta["torso_q"] = np.random.default_rng(2).normal(size=(2, 4)) * 3.0
         theta["torso_h2"] = np.random.default_rng(4).normal(size=(6, 2)) * 2.0
         theta["axial"] = np.random.default_rng(5).normal(size=(2, 3)) * 5.0
+        theta["seg_asym"] = np.random.default_rng(6).normal(size=4) * 0.03
     else:
         uv = np.asarray(project(Camera(azimuth_deg=40.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
