@@ -98,14 +98,14 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
     inv = (evecs / np.maximum(evals, floor)) @ evecs.T
     cov = np.zeros((Hd.shape[0], Hd.shape[0]))
     idx = np.where(active)[0]
-    if scores is None:
-        cov[np.ix_(idx, idx)] = inv * s2 * infl
-    else:
+    cov[np.ix_(idx, idx)] = inv * s2 * infl
+    if scores is not None:
         t = np.asarray(data.t)
         dt = float(np.median(np.diff(t[:T_real]))) if T_real > 1 else 1.0
         lags = max(1, int(round(HAC_CYCLES * math.exp(float(th["log_T"])) / dt)))
         S = np.asarray(scores)[:T_real][:, active]
         om = newey_west(S, lags) * (n / dof)
+        cov = np.zeros_like(cov)
         cov[np.ix_(idx, idx)] = inv @ om @ inv
     return cov, flat, rho, float(np.sqrt(s2)), active
 
@@ -285,6 +285,12 @@ def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -
     cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores)
     vals, jac = derived(th, flat.size)
     se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
+    if scores is not None:
+        # Newey-West over a few cycles is itself noisy and biased low (the scores sum to
+        # ~0 at the optimum): each index's stderr is at least the lag-1 inflated one
+        # (coverage, scripts/coverage.py: HAC alone 0.36-0.59 for the torsion ratio)
+        cov_i = covariance(th, data, J, r, T_real, dim)[0]
+        se_all = np.maximum(se_all, np.sqrt(np.clip(np.diag(jac @ cov_i @ jac.T), 0, None)))
     # an index resting on a parameter that no fitted datum depends on (the shoulder yaw
     # when only the legs are fitted) keeps its start value: infinite stderr, not zero
     se_all[np.any((jac != 0) & ~active[None, :], axis=1)] = np.inf
