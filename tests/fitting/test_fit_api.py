@@ -78,7 +78,7 @@ def test_fit_without_x64_in_a_fresh_process_gives_the_same_numbers(tmp_path):
     here.pop("x64_after")
     assert here["warnings"] == fresh["warnings"]
     a, b = dict(_numbers(here)), dict(_numbers(fresh))
-    assert a.keys() == b.keys() and len(a) > 20
+    assert a.keys() == b.keys() and len(a) >= 20  # hip pitch withheld (issue 13)
     for k in a:
         assert math.isclose(a[k], b[k], rel_tol=1e-9, abs_tol=1e-12), (k, a[k], b[k])
     # float32 would not get this close: the fit found the walker to 3 mm noise
