@@ -84,6 +84,13 @@ def warning_text(d: dg.Diagnostic) -> str:
             f"but for second-order terms (variance inflation {d.vif:.0f}), which the "
             f"time-correlated misfit (lag-1 r = {d.rho:.2f}) overwhelms; reported as null"
         )
+    if isinstance(d, dg.ShoulderPitchDegenerate):
+        return (
+            "shoulder pitch (the constant forward lean of the shoulders) not identifiable from "
+            "these data: its effect on the joints is matched by a body tilt with an arm "
+            f"flexion but for second-order terms (variance inflation {d.vif:.0f}), which the "
+            f"time-correlated misfit (lag-1 r = {d.rho:.2f}) overwhelms; reported as null"
+        )
     if isinstance(d, dg.HipPitchUnidentified):
         return (
             f"hip pitch not identifiable from these data (stderr {d.stderr:.3g} deg); "

@@ -107,6 +107,16 @@ class HipPitchDegenerate(Diagnostic):
 
 
 @dataclass(frozen=True)
+class ShoulderPitchDegenerate(Diagnostic):
+    """The constant shoulder lean is matched by a body tilt with an arm flexion but for
+    second-order terms (variance inflation ``vif``), overwhelmed by a time-correlated
+    misfit (lag-1 ``rho``): reported as null."""
+
+    vif: float
+    rho: float
+
+
+@dataclass(frozen=True)
 class HipPitchUnidentified(Diagnostic):
     """The hip pitch's stderr (deg) exceeds max(2 deg, its value): reported as null."""
 

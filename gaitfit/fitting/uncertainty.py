@@ -266,6 +266,19 @@ def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
         )
         if pitch:
             diags.append(pitch)
+    # the shoulders' constant lean (issue 15: Cutting's calc_lean) is matched to first
+    # order by a body tilt with an arm flexion, as the hips' tilt is: the same rule, at a
+    # lower inflation (measured 650-850 for the shoulder lean against 4000-14000 for the
+    # hip tilt; on CMU 35_01, lag-1 r 0.95, the lean went from 5.7 +- 5.3 to 16.6 +- 6.4
+    # deg when the first 10 % of the frames were cut)
+    s_pitch = None
+    if np.isfinite(se_rs[2]) and np.any(jac[6]):
+        i_sz = int(np.nonzero(jac[6])[0][0])
+        s2 = sigma**2 * (1 + rho) / (1 - rho)
+        vif_s = cov[i_sz, i_sz] * float(J[i_sz, i_sz]) / s2 if s2 > 0 else 0.0
+        if vif_s > 500.0 and rho > 0.5 and sigma > 1e-4:
+            s_pitch = dg.ShoulderPitchDegenerate(float(vif_s), float(rho))
+            diags.append(s_pitch)
     wp = fitted_walker(th)
     try:
         # Cutting's index of the fitted walker, seen from the side over one cycle
@@ -291,7 +304,9 @@ def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
         ),
         "period_s": index_entry(vals["period_s"], se["period_s"]),
         "cutting_torsion_deg": index_entry(cutting, None, null=cm_null and tr_null),
-        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, "y" if yaw_s_null else ""),
+        "shoulder_rotation_deg": rot_entry(
+            vals["rot_s"], se_rs, ("y" if yaw_s_null else "") + ("z" if s_pitch else "")
+        ),
         "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, hip_null),
     }
     extra = {
