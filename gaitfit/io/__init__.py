@@ -17,7 +17,15 @@ from typing import NamedTuple
 
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
+from ._bvh import bvh_positions, parse_bvh
 from ._csv import read_csv, read_npz, write_csv, write_npz
+from ._mapping import (
+    MAPPING_HELP,
+    functional_joint_centre,
+    hip_markers_from_centres,
+    map_markers,
+    rigid_frames,
+)
 from ._mocap import (
     CMU_UNIT_M,
     MocapInfo,
@@ -59,6 +67,14 @@ __all__ = [
     "detect_up_axis",
     "hip_joint_centres",
     "load_mapping",
+    # marker sets and virtual joint centres (documented internals of the readers)
+    "MAPPING_HELP",
+    "map_markers",
+    "functional_joint_centre",
+    "hip_markers_from_centres",
+    "rigid_frames",
+    "parse_bvh",
+    "bvh_positions",
 ]
 
 

@@ -352,7 +352,7 @@ Frame Time: 0.04
 10 20 30 90 0 0 0 0 0
 0 0 0 0 0 0 0 0 90
 """
-    from gaitfit.io._bvh import bvh_positions, parse_bvh
+    from gaitfit.io import bvh_positions, parse_bvh
 
     p = tmp_path / "m.bvh"
     p.write_text(text)

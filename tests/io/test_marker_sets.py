@@ -15,17 +15,17 @@ import pytest
 
 from gaitfit.core.trajectory import JOINT_INDEX, JOINTS, Trajectory
 from gaitfit.errors import GaitfitError, GaitfitWarning
-from gaitfit.io import read_trajectory
-from gaitfit.io._mapping import (
+from gaitfit.io import (
     MAPPING_HELP,
     functional_joint_centre,
     hip_joint_centres,
     hip_markers_from_centres,
     load_mapping,
     map_markers,
+    read_trajectory,
     rigid_frames,
+    write_trc,
 )
-from gaitfit.io._trc import write_trc
 from gaitfit.model.patterns import pattern
 from gaitfit.model.walker import synthesize
 
