@@ -26,26 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.bodyframe import up_vector
-from ..core.params import WalkerParams
+from ..core.params import LIMB_SEGMENTS, WalkerParams
 from ..core.trajectory import JOINT_INDEX, Trajectory
 from ..errors import GaitfitError
 
 __all__ = ["BONES", "BONE_INDEX", "Rig", "rig_from", "body_world_positions"]
 
 #: Bones in transform order.
-BONES: tuple[str, ...] = (
-    "shoulder",
-    "hip",
-    "head",
-    "r_humerus",
-    "r_ulna",
-    "l_humerus",
-    "l_ulna",
-    "r_femur",
-    "r_tibia",
-    "l_femur",
-    "l_tibia",
-)
+BONES: tuple[str, ...] = ("shoulder", "hip", "head", *LIMB_SEGMENTS)
 BONE_INDEX = {b: i for i, b in enumerate(BONES)}
 _J = JOINT_INDEX
 _LIMBS = (  # bone, proximal joint, distal joint, parent bone
