@@ -33,6 +33,10 @@ from .problem import Z2, Z3, FitData, ZLayout
 
 __all__ = [
     "TWO_PI",
+    "FLEX_KEYS",
+    "with_flex",
+    "torso_angles",
+    "axial_angles",
     "walker_of",
     "phase_terms",
     "frame_z",
@@ -66,6 +70,60 @@ def walker_of(theta) -> WalkerParams:
     )
 
 
+#: the flexible torso leaves of the 3D analysis model (absent: the thesis's model):
+#: ``torso_q`` (2, 4) rows shoulder, hip; columns roll cos f, yaw sin f, pitch cos f,
+#: pitch sin f (deg): the quadrature terms that free the first harmonic's phase;
+#: ``torso_h2`` (6, 2) rows shoulder roll, yaw, pitch, hip roll, yaw, pitch; columns
+#: cos 2f, sin 2f (deg): the second harmonic; ``axial`` (2, 3) rows right, left femur;
+#: columns const, cos f, sin f (deg): the femurs' axial rotation (z ``AXIAL``);
+#: ``seg_asym`` (4,): femur, tibia, humerus, ulna asymmetry ``d`` (right ``L (1 + d)``,
+#: left ``L (1 - d)``; z ``ASYM``).  All zero
+#: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
+FLEX_KEYS = ("torso_q", "torso_h2", "axial", "seg_asym")
+
+
+def with_flex(theta) -> dict:
+    """``theta`` with the flexible torso leaves added (zero: the thesis's walker)."""
+    th = dict(theta)
+    th.setdefault("torso_q", np.zeros((2, 4)))
+    th.setdefault("torso_h2", np.zeros((6, 2)))
+    th.setdefault("axial", np.zeros((2, 3)))
+    th.setdefault("seg_asym", np.zeros(4))
+    return th
+
+
+def axial_angles(theta, phi):
+    """(T, 2) right and left femur axial angles in deg (zero without ``axial``)."""
+    if "axial" not in theta:
+        return jnp.zeros(phi.shape + (2,))
+    w = TWO_PI * phi
+    b = jnp.stack([jnp.ones_like(w), jnp.cos(w), jnp.sin(w)], -1)
+    return b @ theta["axial"].T
+
+
+def torso_angles(theta, phi):
+    """(T, 6) shoulder (roll, yaw, pitch) and hip (roll, yaw, pitch) angles in deg.
+
+    Table 2's time courses (shoulder ``-a_x sin, -a_y cos``, hip ``b_x sin, b_y cos``,
+    constant pitches ``a_z``, ``b_z``; kept in step with :func:`gaitfit.model.
+    rotation_angles` by tests/fitting/test_fit.py) plus, where ``theta`` has them
+    (:data:`FLEX_KEYS`), the quadrature first-harmonic terms and a second harmonic.
+    """
+    w = TWO_PI * phi
+    sn, cs = jnp.sin(w), jnp.cos(w)
+    rs, rh = theta["rot_s"], theta["rot_h"]
+    one = jnp.ones_like(phi)
+    cols = [-rs[0] * sn, -rs[1] * cs, rs[2] * one, rh[0] * sn, rh[1] * cs, rh[2] * one]
+    ang = jnp.stack(cols, -1)
+    if "torso_q" in theta:
+        q = theta["torso_q"]
+        add = [[q[i, 0] * cs, q[i, 1] * sn, q[i, 2] * cs + q[i, 3] * sn] for i in range(2)]
+        ang = ang + jnp.stack(add[0] + add[1], -1)
+        c2 = theta["torso_h2"]
+        ang = ang + jnp.cos(2 * w)[:, None] * c2[:, 0] + jnp.sin(2 * w)[:, None] * c2[:, 1]
+    return ang
+
+
 def _osc(theta, phi):
     """Whole-body oscillation (torso units, body axes): sway at f, surge/bounce at 2f."""
     c = theta["osc"]  # (3, 4): rows x, y, z; cols cos f, sin f, cos 2f, sin 2f
@@ -86,11 +144,7 @@ def frame_z(theta, data: FitData, dim: int):
     t = data.t
     n = t.shape[0]
     phi = theta["phase"] + t / jnp.exp(theta["log_T"])
-    sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
-    rs, rh = jnp.deg2rad(theta["rot_s"]), jnp.deg2rad(theta["rot_h"])
-    # time courses of model.rotation_angles (kept in step with it by tests/test_fit.py)
-    sh = jnp.stack([-rs[0] * sn, -rs[1] * cs, rs[2] * jnp.ones_like(phi)], -1)
-    hp = jnp.stack([rh[0] * sn, rh[1] * cs, rh[2] * jnp.ones_like(phi)], -1)
+    torso = jnp.deg2rad(torso_angles(theta, phi))
     c = theta["limb"]
     k_max = (c.shape[-1] - 1) // 2
     ks = jnp.arange(1, k_max + 1)
@@ -104,15 +158,16 @@ def frame_z(theta, data: FitData, dim: int):
         x = jnp.atleast_1d(x)
         return jnp.broadcast_to(x, (n, x.shape[0]))
 
-    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, OSC, SCALE, placement
+    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL, ASYM, OSC, SCALE, placement
     cols = [
-        sh,
-        hp,
+        torso,
         limb,
         rep(jnp.exp(theta["log_s"])),
         rep(jnp.exp(theta["log_h"])),
         rep(jnp.exp(theta["log_seg"])),
         rep(theta["head"]),
+        jnp.deg2rad(axial_angles(theta, phi)),
+        rep(theta["seg_asym"]) if "seg_asym" in theta else jnp.zeros((n, 4)),
         _osc(theta, phi),
         rep(jnp.exp(theta["log_L"])),
     ]
@@ -152,23 +207,21 @@ def dz_dphi(theta, data: FitData, nz: int):
     """``d z / d phi`` (T, nz): torso angles, limb angles and the oscillation."""
     t = data.t
     phi, _, dbasis, _, db4 = phase_terms(theta, t)
-    sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
-    dsn, dcs = TWO_PI * cs, -TWO_PI * sn
-    rs, rh = theta["rot_s"], theta["rot_h"]
     dz = jnp.zeros((t.shape[0], nz))
-    dz = dz.at[:, Z.SHOULDER].set(_D2R * jnp.stack([-rs[0] * dsn, -rs[1] * dcs, 0.0 * dsn], -1))
-    dz = dz.at[:, Z.HIP.start : Z.HIP.start + 2].set(
-        _D2R * jnp.stack([rh[0] * dsn, rh[1] * dcs], -1)
-    )
+    # torso_angles is elementwise in phi: one JVP with unit tangent is d/dphi per frame
+    _, d_torso = jax.jvp(lambda p: torso_angles(theta, p), (phi,), (jnp.ones_like(phi),))
+    dz = dz.at[:, 0:6].set(_D2R * d_torso)
+    _, d_ax = jax.jvp(lambda p: axial_angles(theta, p), (phi,), (jnp.ones_like(phi),))
+    dz = dz.at[:, Z.AXIAL].set(_D2R * d_ax)
     dz = dz.at[:, Z.LIMB].set(_D2R * (dbasis @ theta["limb"].reshape(16, -1).T))
     return dz.at[:, Z.OSC].set(db4 @ theta["osc"].T)
 
 
 def world3(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 40).
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 46).
 
-    ``joints`` and ``cols`` (static; local z columns, default all 30) restrict the
-    output to those joints and to the columns ``cols + (30..39)``."""
+    ``joints`` and ``cols`` (static; local z columns, default all 36) restrict the
+    output to those joints and to the columns ``cols + (36..45)``."""
     X, Jl = local_joints_and_jacobian(z, joints, cols)
     nj = len(joints)
     osc, L = z[Z3.OSC], z[Z3.SCALE]
@@ -193,7 +246,7 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
 
 
 def world2(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 38)
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 44)
     (``joints``, ``cols``: as :func:`world3`)."""
     del R_align
     X, Jl = local_joints_and_jacobian(z, joints, cols)

@@ -20,7 +20,7 @@ from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
 from .objective import add_prior, weighted_residuals
 from .problem import Z3, FitData, Prior, ZLayout, joint_selection, z_layout
 
-__all__ = ["param_groups", "grouped_normal_matrix", "normal_equations"]
+__all__ = ["param_groups", "grouped_normal_matrix", "frame_scores", "normal_equations"]
 
 _D2R = np.pi / 180.0
 Z = ZLayout
@@ -90,6 +90,18 @@ def param_groups(theta, data: FitData, zlive=None):
     if dim == 3:
         add([Z3.HEADING], None, B, offset["heading"] + np.arange(nb))
     add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
+    if "torso_q" in theta:  # the flexible torso (forward.FLEX_KEYS), deg -> rad
+        oq = offset["torso_q"] + np.arange(8).reshape(2, 4)  # rows shoulder, hip
+        sh0, hp0 = Z.SHOULDER.start, Z.HIP.start
+        add([sh0, hp0], None, _D2R * cs[:, None], oq[:, 0:1])  # roll: cos f
+        add([sh0 + 1, hp0 + 1], None, _D2R * sn[:, None], oq[:, 1:2])  # yaw: sin f
+        add([sh0 + 2, hp0 + 2], None, _D2R * jnp.stack([cs, sn], -1), oq[:, 2:4])  # pitch
+        w2 = 2 * TWO_PI * phi
+        b2 = _D2R * jnp.stack([jnp.cos(w2), jnp.sin(w2)], -1)
+        add(np.r_[_range(Z.SHOULDER), _range(Z.HIP)], None, b2, offset["torso_h2"] + np.arange(12))
+    if "axial" in theta:  # femur axial rotation (2, 3): const, cos f, sin f (deg)
+        b3 = _D2R * jnp.stack([one, cs, sn], -1)
+        add(_range(Z.AXIAL), None, b3, offset["axial"] + np.arange(6))
     add(
         [nz],
         None,
@@ -111,6 +123,8 @@ def param_groups(theta, data: FitData, zlive=None):
     sc += [("log_seg", i, Z.SEG.start + i, one * jnp.exp(theta["log_seg"][i])) for i in range(4)]
     sc += [("head", 0, Z.HEAD.start, one), ("head", 1, Z.HEAD.start + 1, one)]
     sc += [("log_L", 0, Z.SCALE, one * jnp.exp(theta["log_L"]))]
+    if "seg_asym" in theta:
+        sc += [("seg_asym", i, Z.ASYM.start + i, one) for i in range(4)]
     if dim == 3:
         sc += [("tilt", 0, Z3.TILT.start, one), ("tilt", 1, Z3.TILT.start + 1, one)]
     else:
@@ -152,14 +166,9 @@ def grouped_normal_matrix(groups, Mz, gz):
     return jnp.block(full), jnp.concatenate(gs)
 
 
-def normal_equations(theta, data: FitData, prior: Prior, delta):
-    """Residuals and the Gauss-Newton normal equations at ``theta``.
-
-    Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals (flat, all 13
-    joints), the total cost (data + priors), the gradient ``J^T r``, the Gauss-Newton
-    matrix ``J^T J`` and its data-only part (for the covariance), all in ``ravel_pytree``
-    order of ``theta``.
-    """
+def _folded_rows(theta, data: FitData, delta):
+    """Per frame: the (robust) residuals ``r`` (T, R) of the fitted joints and their
+    z-space Jacobian rows ``Jx`` (T, R, nl + 1) (the live z components, then ``phi``)."""
     dim = data.dim
     world = world_of(dim)
     joints, cols, zlive = joint_selection(data)
@@ -172,6 +181,37 @@ def normal_equations(theta, data: FitData, prior: Prior, delta):
     Jz = Jz.reshape(n, -1, len(zlive))
     J_phi = jnp.einsum("trk,tk->tr", Jz, dz_dphi(theta, data, nz)[:, zlive])
     Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row.reshape(n, -1, 1)  # (T, R, nl+1)
+    return r, Jx, zlive, joints, y.shape
+
+
+def frame_scores(theta, data: FitData, delta=0.0):
+    """Per-frame scores ``J_t^T r_t`` (T, P) in ``ravel_pytree`` order: frame ``t``'s
+    share of the gradient (their sum over frames is ``g`` of :func:`normal_equations`
+    without the priors), for the HAC covariance (:mod:`.uncertainty`)."""
+    r, Jx, zlive, _, _ = _folded_rows(theta, data, delta)
+    n = Jx.shape[0]
+    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    groups, pos = param_groups(theta, data, zlive)
+    S = []
+    for za, u, ba in groups:
+        gu = gz[:, za] if u is None else gz[:, za] * u
+        S.append((gu[:, :, None] * ba[:, None, :]).reshape(n, -1))
+    S = jnp.concatenate(S, -1)
+    S = jnp.pad(S, ((0, 0), (0, pos.size - S.shape[1])))
+    return S[:, pos]
+
+
+def normal_equations(theta, data: FitData, prior: Prior, delta):
+    """Residuals and the Gauss-Newton normal equations at ``theta``.
+
+    Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals (flat, all 13
+    joints), the total cost (data + priors), the gradient ``J^T r``, the Gauss-Newton
+    matrix ``J^T J`` and its data-only part (for the covariance), all in ``ravel_pytree``
+    order of ``theta``.
+    """
+    r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
+    n = Jx.shape[0]
+    ji = np.asarray(joints)
     Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
     gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
     groups, pos = param_groups(theta, data, zlive)
@@ -180,7 +220,7 @@ def normal_equations(theta, data: FitData, prior: Prior, delta):
     Hg, gg = jnp.pad(Hg, ((0, n_dead), (0, n_dead))), jnp.pad(gg, (0, n_dead))
     H_data, g = Hg[pos][:, pos], gg[pos]
     if len(joints) < len(ALL_JOINTS):  # the other joints have no data: zero residuals
-        r = jnp.zeros(data.obs.shape, r.dtype).at[:, ji].set(r.reshape(y.shape))
+        r = jnp.zeros(data.obs.shape, r.dtype).at[:, ji].set(r.reshape(yshape))
         r = r.reshape(-1)
     H, g, pr = add_prior(theta, prior, H_data, g)
     cost = jnp.sum(r**2) + jnp.sum(pr**2)

@@ -47,6 +47,15 @@ PRIOR_SD = {
     "tilt": 3.0,
     "log_s": 0.5,
     "log_h": 0.5,
+    # the flexible torso (3D; forward.FLEX_KEYS), deg, mean 0 = Table 2: a weak ridge
+    # that keeps the quadrature and second-harmonic terms identifiable where a torso
+    # pair is barely seen, far wider than real gait needs (CMU: 1-4 deg)
+    "torso_q": 10.0,
+    "torso_h2": 5.0,
+    # femur axial rotation (deg, mean 0 = Table 3's y = 0); real walkers 5-10 deg
+    "axial": 15.0,
+    # segment-length asymmetry d (right L (1 + d), left L (1 - d)); real: a few %
+    "seg_asym": 0.05,
 }
 
 
@@ -80,13 +89,18 @@ def prior_residuals(theta, prior: Prior):
     r_head = (theta["head"] - prior.head) / sd["head"]
     r_osc = theta["osc"].reshape(-1) / sd["osc"]
     r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
+    r_flex = [
+        theta[k].reshape(-1) / sd[k]
+        for k in ("torso_q", "torso_h2", "axial", "seg_asym")
+        if k in theta
+    ]
     r_wid = jnp.stack(
         [
             (theta["log_s"] - prior.log_s) / sd["log_s"],
             (theta["log_h"] - prior.log_h) / sd["log_h"],
         ]
     )
-    r = w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid])
+    r = w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid, *r_flex])
     if prior.view is not None and "az" in theta:
         v = prior.view
         r_view = v[:, 1] * (jnp.stack([theta["az"], theta["el"]]) - v[:, 0])
@@ -153,7 +167,18 @@ def add_prior(theta, prior: Prior, H, g):
     in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
     w, sd = prior.w, PRIOR_SD
     coef = {"limb": w * prior.limb_scale / sd["limb"]}
-    for k in ("log_seg", "head", "osc", "tilt", "log_s", "log_h"):
+    for k in (
+        "log_seg",
+        "head",
+        "osc",
+        "tilt",
+        "log_s",
+        "log_h",
+        "torso_q",
+        "torso_h2",
+        "axial",
+        "seg_asym",
+    ):
         if k in theta:
             coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
     mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}

@@ -116,7 +116,8 @@ class ZLayout:
 
     ``z`` holds, per frame: the shoulder and hip (roll, yaw, pitch) angles in rad, the 16
     limb angles (8 segments x (x, z)) in rad, the widths ``s`` and ``h``, the 4 segment
-    lengths and the head offset (torso units): the :data:`NZ_LOCAL` local components of
+    lengths and the head offset (torso units), the femurs' axial angles (rad) and the
+    segment-length asymmetries: the :data:`NZ_LOCAL` local components of
     :func:`gaitfit.model.kinematics.local_joints_and_jacobian`; then the whole-body
     oscillation (torso units) and the scale ``L`` (data units per torso), then the
     placement in the data (:data:`Z3`, :data:`Z2`).
@@ -129,9 +130,11 @@ class ZLayout:
     H = 23
     SEG = slice(24, 28)
     HEAD = slice(28, 30)
+    AXIAL = slice(30, 32)
+    ASYM = slice(32, 36)
     LOCAL = NZ_LOCAL
-    OSC = slice(30, 33)
-    SCALE = 33
+    OSC = slice(36, 39)
+    SCALE = 39
     #: the path's components (data units), after the placement angles
     PATH: slice
     SIZE: int
@@ -141,20 +144,20 @@ class ZLayout:
 class Z3(ZLayout):
     """3D placement: heading (rad), tilt (2, rad), Cm path (3, data units)."""
 
-    HEADING = 34
-    TILT = slice(35, 37)
-    PATH = slice(37, 40)
-    SIZE = 40
+    HEADING = 40
+    TILT = slice(41, 43)
+    PATH = slice(43, 46)
+    SIZE = 46
     DIM = 3
 
 
 class Z2(ZLayout):
     """2D image placement: azimuth and elevation (deg), image path (2, px)."""
 
-    AZIMUTH = 34
-    ELEVATION = 35
-    PATH = slice(36, 38)
-    SIZE = 38
+    AZIMUTH = 40
+    ELEVATION = 41
+    PATH = slice(42, 44)
+    SIZE = 44
     DIM = 2
 
 

@@ -62,6 +62,25 @@ def predict_and_jac(theta, data: FitData):
     blocks["rot_s"] = (
         d2r * Jz[..., Z.SHOULDER] * jnp.stack([-sn, -cs, jnp.ones_like(sn)], -1)[:, None, None, :]
     )
+    if "torso_q" in theta:  # the flexible torso (forward.FLEX_KEYS)
+        Jt = d2r * jnp.concatenate([Jz[..., Z.SHOULDER], Jz[..., Z.HIP]], -1)  # (..., 6)
+        q_basis = [cs, sn, cs, sn]  # roll cos, yaw sin, pitch cos, pitch sin
+        q_axis = [0, 1, 2, 2]
+        blocks["torso_q"] = jnp.stack(
+            [
+                Jt[..., 3 * i + q_axis[k]] * q_basis[k][:, None, None]
+                for i in range(2)
+                for k in range(4)
+            ],
+            -1,
+        )
+        b2 = jnp.stack([jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)], -1)
+        blocks["torso_h2"] = jnp.einsum("tjda,tk->tjdak", Jt, b2).reshape(lead + (-1,))
+    if "seg_asym" in theta:
+        blocks["seg_asym"] = Jz[..., Z.ASYM]
+    if "axial" in theta:
+        b3 = d2r * jnp.stack([jnp.ones_like(cs), cs, sn], -1)
+        blocks["axial"] = jnp.einsum("tjda,tk->tjdak", Jz[..., Z.AXIAL], b3).reshape(lead + (-1,))
     if dim == 3:
         blocks["heading"] = Jz[..., Z3.HEADING][..., None] * B[:, None, None, :]
         blocks["tilt"] = Jz[..., Z3.TILT]

@@ -25,7 +25,7 @@ from ..core.trajectory import JOINT_INDEX as _J
 from ..core.trajectory import JOINTS, Trajectory
 from ..errors import GaitfitError
 from .diagnostics import Thinned
-from .forward import TWO_PI
+from .forward import TWO_PI, with_flex
 from .problem import FitData, FitOptions, observed_joints
 
 __all__ = [
@@ -466,6 +466,7 @@ def setup_3d(traj, joints, period_s, up, opts: FitOptions):
     theta["path"] = pc
     theta["heading"] = hc
     theta["tilt"] = tilt0
+    theta = with_flex(theta)  # 3D: the flexible torso (issue 13), zero = Table 2
     data = _fit_data(pos, valid, times, B, L0, R_align)
     # phase relative to the shifted time origin
     theta["phase"] = (phase + times[0] / period) % 1.0

@@ -26,10 +26,14 @@ from ..indices import cutting_torsion_index
 from ..model.walker import body_joints
 from . import diagnostics as dg
 from .forward import walker_of
+from .normal import frame_scores
 from .problem import FitData
 
 __all__ = [
+    "HAC_CYCLES",
+    "newey_west",
     "covariance",
+    "first_harmonic",
     "derived",
     "index_entry",
     "unreliable_hips",
@@ -40,11 +44,33 @@ __all__ = [
 ]
 
 
-def covariance(th, data: FitData, Hd, r, T_real: int, dim: int):
+#: Newey-West bandwidth of the HAC covariance, in gait cycles (Bartlett kernel)
+HAC_CYCLES = 0.5
+
+
+def newey_west(S: np.ndarray, lags: int) -> np.ndarray:
+    """Newey-West long-run covariance ``sum_l k(l) (G_l + G_l^T)`` of the rows of ``S``
+    (T, P) (Bartlett weights ``k(l) = 1 - l / (lags + 1)``, ``G_l = S[l:]^T S[:-l]``)."""
+    om = S.T @ S
+    for lag in range(1, min(lags, S.shape[0] - 1) + 1):
+        G = S[lag:].T @ S[:-lag]
+        om += (1.0 - lag / (lags + 1.0)) * (G + G.T)
+    return om
+
+
+def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
     """Covariance of the flat parameters from the data-only Gauss-Newton matrix ``Hd``
     and the plain residuals ``r``.  Returns ``(cov, flat, rho, sigma, active)``: the
     lag-1 autocorrelation ``rho`` (clipped to [0, 0.95]), the residual SD ``sigma``
-    (torso units) and the mask of parameters some datum depends on."""
+    (torso units) and the mask of parameters some datum depends on.
+
+    With ``scores`` (T, P), the per-frame scores ``J_t^T r_t``
+    (:func:`gaitfit.fitting.normal.frame_scores`), the covariance is the HAC sandwich
+    ``H^-1 Omega H^-1`` with ``Omega`` the Newey-West sum of the scores over
+    :data:`HAC_CYCLES` of a cycle (residuals correlated in time, as the misfit of a
+    model to a real walker is, leave it honest), times ``n / dof``; without, the
+    former ``s^2 (1 + rho) / (1 - rho) H^-1``.
+    """
     flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
     Hd = np.asarray(Hd)
     w = np.repeat(np.asarray(data.w).reshape(-1), dim) > 0
@@ -73,13 +99,41 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int):
     cov = np.zeros((Hd.shape[0], Hd.shape[0]))
     idx = np.where(active)[0]
     cov[np.ix_(idx, idx)] = inv * s2 * infl
+    if scores is not None:
+        t = np.asarray(data.t)
+        dt = float(np.median(np.diff(t[:T_real]))) if T_real > 1 else 1.0
+        lags = max(1, int(round(HAC_CYCLES * math.exp(float(th["log_T"])) / dt)))
+        S = np.asarray(scores)[:T_real][:, active]
+        om = newey_west(S, lags) * (n / dof)
+        cov = np.zeros_like(cov)
+        cov[np.ix_(idx, idx)] = inv @ om @ inv
     return cov, flat, rho, float(np.sqrt(s2)), active
+
+
+def first_harmonic(th, part: str, axis: int) -> tuple[float, dict]:
+    """The rotation index about ``axis`` (0 roll, 1 yaw) of ``part`` (``"s"`` shoulder,
+    ``"h"`` hip): the first-harmonic amplitude at the gait frequency of that line's
+    angle in the body frame (deg), ``sqrt(a^2 + q^2)`` of Table 2's amplitude ``a`` and
+    the flexible model's quadrature term ``q`` (:data:`~.forward.FLEX_KEYS`); ``|a|``
+    for the thesis's model.  Returns ``(value, {(leaf, flat index in leaf): d/d})``."""
+    a = float(np.asarray(th["rot_" + part])[axis])
+    if "torso_q" not in th:
+        return abs(a), {("rot_" + part, axis): float(np.sign(a)) or 1.0}
+    row = 0 if part == "s" else 1
+    q = float(np.asarray(th["torso_q"])[row, axis])
+    A = math.hypot(a, q)
+    if A < 1e-12:
+        return 0.0, {("rot_" + part, axis): 1.0}
+    return A, {("rot_" + part, axis): a / A, ("torso_q", 4 * row + axis): q / A}
 
 
 def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
     """Derived indices and their gradients (10, P) w.r.t. the flat parameter vector
     (delta method): rows cm, torsion ratio, s/h, period, shoulder rotation x y z, hip
-    rotation x y z.  Analytic: the indices depend on a handful of leaves."""
+    rotation x y z.  The x and y rotations are first-harmonic amplitudes
+    (:func:`first_harmonic`), z the constant pitch; the torsion ratio is shoulder yaw
+    over hip yaw (Table 2's ``a_y / b_y`` for the thesis's model).  Analytic: the
+    indices depend on a handful of leaves."""
     offsets, o = {}, 0  # ravel_pytree order: sorted keys, each leaf raveled
     for k in sorted(th):
         n = int(np.size(th[k]))
@@ -88,28 +142,36 @@ def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
     assert o == flat_size
     ls, lh, lT = (float(np.asarray(th[k])) for k in ("log_s", "log_h", "log_T"))
     s, h, T = math.exp(ls), math.exp(lh), math.exp(lT)
-    a, b = float(np.asarray(th["rot_s"])[1]), float(np.asarray(th["rot_h"])[1])
     rs, rh = np.asarray(th["rot_s"], float), np.asarray(th["rot_h"], float)
+    amp = {(p, k): first_harmonic(th, p, k) for p in "sh" for k in range(2)}
+    A, B = amp[("s", 1)][0], amp[("h", 1)][0]
     vals = {
         "cm": s / (s + h),
-        "torsion_ratio": abs(a) / max(abs(b), 1e-300),
+        "torsion_ratio": A / max(B, 1e-300),
         "shoulder_hip_ratio": s / h,
         "period_s": T,
-        "rot_s": np.concatenate([np.abs(rs[:2]), rs[2:]]),
-        "rot_h": np.concatenate([np.abs(rh[:2]), rh[2:]]),
+        "rot_s": np.array([amp[("s", 0)][0], A, rs[2]]),
+        "rot_h": np.array([amp[("h", 0)][0], B, rh[2]]),
     }
     G = np.zeros((10, flat_size))
+
+    def put(row, grads, factor=1.0):
+        for (leaf, i), d in grads.items():
+            G[row, offsets[leaf][i]] += factor * d
+
     i_s, i_h, i_T = offsets["log_s"][0], offsets["log_h"][0], offsets["log_T"][0]
     G[0, i_s] = s * h / (s + h) ** 2
     G[0, i_h] = -s * h / (s + h) ** 2
-    G[1, offsets["rot_s"][1]] = np.sign(a) / max(abs(b), 1e-300)
-    G[1, offsets["rot_h"][1]] = -abs(a) * np.sign(b) / max(b * b, 1e-300)
+    put(1, amp[("s", 1)][1], 1.0 / max(B, 1e-300))
+    put(1, amp[("h", 1)][1], -A / max(B * B, 1e-300))
     G[2, i_s] = s / h
     G[2, i_h] = -s / h
     G[3, i_T] = T
-    for k in range(3):
-        G[4 + k, offsets["rot_s"][k]] = np.sign(rs[k]) if k < 2 else 1.0
-        G[7 + k, offsets["rot_h"][k]] = np.sign(rh[k]) if k < 2 else 1.0
+    for k in range(2):
+        put(4 + k, amp[("s", k)][1])
+        put(7 + k, amp[("h", k)][1])
+    G[6, offsets["rot_s"][2]] = 1.0
+    G[9, offsets["rot_h"][2]] = 1.0
     return vals, G
 
 
@@ -170,6 +232,9 @@ def hip_pitch_check(value, stderr, var, h_ii, rho, sigma) -> dg.Diagnostic | Non
     return None
 
 
+_scores = jax.jit(frame_scores)
+
+
 @eqx.filter_jit
 def _side_cycle(wp):
     """The walker's joints over one cycle (120 phases), body axes: one compiled call
@@ -184,6 +249,12 @@ def fitted_walker(th):
     WalkerParams' user-facing ">= 0" check), in the data's length units."""
     keep = {k: v for k, v in th.items() if k not in ("path", "heading", "az", "el", "tilt", "osc")}
     keep = {k: np.asarray(v) for k, v in keep.items()}
+    for part in "sh":  # the flexible model: the signed first-harmonic amplitudes
+        rot = np.array(keep["rot_" + part], float)
+        for k in range(2):
+            sign = -1.0 if rot[k] < 0 else 1.0
+            rot[k] = sign * first_harmonic(th, part, k)[0]
+        keep["rot_" + part] = rot
     safe = {**keep, "rot_s": np.abs(keep["rot_s"]), "rot_h": np.abs(keep["rot_h"])}
     return eqx.tree_at(
         lambda w: (w.shoulder_rotation_deg, w.hip_rotation_deg),
@@ -204,13 +275,22 @@ class Assessment(NamedTuple):
     walker: object
 
 
-def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
+def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -> Assessment:
     """Covariance, indices with stderr and the identifiability flags of a finished
-    :class:`~.solver.Run`."""
+    :class:`~.solver.Run`.  ``hac`` (default: for 3D data): the HAC covariance
+    (:func:`covariance`); the 2D fits keep the inflated one."""
+    hac = dim == 3 if hac is None else hac
     th, r, J = run.theta, run.residuals, run.H_data
-    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim)
+    scores = _scores(jax.tree.map(jnp.asarray, th), data) if hac else None
+    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores)
     vals, jac = derived(th, flat.size)
     se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
+    if scores is not None:
+        # Newey-West over a few cycles is itself noisy and biased low (the scores sum to
+        # ~0 at the optimum): each index's stderr is at least the lag-1 inflated one
+        # (coverage, scripts/coverage.py: HAC alone 0.36-0.59 for the torsion ratio)
+        cov_i = covariance(th, data, J, r, T_real, dim)[0]
+        se_all = np.maximum(se_all, np.sqrt(np.clip(np.diag(jac @ cov_i @ jac.T), 0, None)))
     # an index resting on a parameter that no fitted datum depends on (the shoulder yaw
     # when only the legs are fitted) keeps its start value: infinite stderr, not zero
     se_all[np.any((jac != 0) & ~active[None, :], axis=1)] = np.inf
@@ -229,11 +309,15 @@ def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
     se_logit = float(np.sqrt(max(g_logit @ cov @ g_logit, 0.0)))
     cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05 or se_logit > 0.25
     rs_y, rh_y = float(vals["rot_s"][1]), float(vals["rot_h"][1])
-    tr_null = (
-        not np.isfinite(se["torsion_ratio"])
-        or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
-        or rh_y < 1e-6
-    )
+    if dim == 3:  # HAC stderrs: null only what the data cannot determine at all (the
+        # hip yaw not resolved from zero leaves the ratio undefined); else value +- stderr
+        tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6 or se_rh[1] > rh_y
+    else:
+        tr_null = (
+            not np.isfinite(se["torsion_ratio"])
+            or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
+            or rh_y < 1e-6
+        )
     shr_null = (
         not np.isfinite(se["shoulder_hip_ratio"])
         or se["shoulder_hip_ratio"] > 0.25
@@ -293,8 +377,8 @@ def assess(run, data: FitData, T_real: int, dim: int) -> Assessment:
             for i, ax in enumerate("xyz")
         }
 
-    yaw_s_null = se_rs[1] > max(2.0, abs(rs_y))
-    yaw_h_null = se_rh[1] > max(2.0, abs(rh_y))
+    yaw_s_null = dim != 3 and se_rs[1] > max(2.0, abs(rs_y))
+    yaw_h_null = dim != 3 and se_rh[1] > max(2.0, abs(rh_y))
     hip_null = "xyz" if hips else ("y" if yaw_h_null else "") + ("z" if pitch else "")
     indices = {
         "cm": index_entry(vals["cm"], se["cm"], null=cm_null),

@@ -1,0 +1,88 @@
+"""The flexible 3D analysis model against the model-free estimate on real walks (issue 13).
+
+Every CMU walk converges with Cm, the torsion ratio and both yaws reported; on the plain
+walks (not the 131_01 odd walk) the fit agrees with :func:`gaitfit.direct.direct_indices`
+on the same frames (an outside, model-free reference): Cm within 0.01, the yaws within
+0.5 deg, and the torsion ratio within 10 % where both yaws are large enough for a 10 %
+ratio to be resolved (both >= 2 deg; 02_01's shoulder yaw is 1 deg, where 0.3 deg is 30 %).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+EXTERNAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
+_SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "real_data_table.py"
+
+pytestmark = pytest.mark.skipif(
+    not (EXTERNAL / "cmu-mocap" / "02_01.c3d").exists(), reason="external data not present"
+)
+
+
+def _load_script():
+    spec = importlib.util.spec_from_file_location("real_data_table_gait", _SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+RD = _load_script()
+PLAIN = tuple(f for f in RD.CMU if "131_01" not in f)
+
+
+_CACHE: dict = {}
+
+# the known gaps (issue 13 acceptance not yet met), strict: they fail loudly once fixed
+GAP_REPORT = {"cmu-mocap/131_01.bvh": "Cm withheld on the odd walk (stderr too large)"}
+GAP_AGREE = {
+    "cmu-mocap/35_01.amc": "torsion 1.49 vs direct 1.27 (18 %; yaws within 0.5 deg)",
+    "cmu-mocap/39_10.bvh": "hip yaw 5.51 vs direct 6.43 deg",
+}
+
+
+def _res(rel):
+    if rel not in _CACHE:
+        _CACHE[rel] = RD.analyse(rel)
+    return _CACHE[rel]
+
+
+def _cases(files, gaps):
+    return [
+        pytest.param(f, marks=pytest.mark.xfail(strict=True, reason=gaps[f])) if f in gaps else f
+        for f in files
+    ]
+
+
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize("rel", _cases(RD.CMU, GAP_REPORT))
+def test_every_cmu_walk_reports_the_indices(rel):
+    res = _res(rel)
+    assert res["fit"]["converged"], rel
+    for path in (
+        ("cm",),
+        ("torsion_ratio",),
+        ("shoulder_rotation_deg", "y"),
+        ("hip_rotation_deg", "y"),
+    ):
+        assert RD.value(res, path) is not None, (rel, path, res["warnings"])
+
+
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize("rel", _cases(PLAIN, GAP_AGREE))
+def test_plain_walks_agree_with_the_direct_estimate(rel):
+    res = _res(rel)
+    d = res["direct"]
+    assert "error" not in d, (rel, d)
+    assert abs(RD.value(res, ("cm",)) - RD.value(d, ("cm",))) < 0.01, rel
+    ys = RD.value(res, ("shoulder_rotation_deg", "y"))
+    yh = RD.value(res, ("hip_rotation_deg", "y"))
+    ds = RD.value(d, ("shoulder_rotation_deg", "y"))
+    dh = RD.value(d, ("hip_rotation_deg", "y"))
+    assert abs(ys - ds) < 0.5, (rel, ys, ds)
+    assert abs(yh - dh) < 0.5, (rel, yh, dh)
+    if min(ds, dh) >= 2.0:
+        tr, dtr = RD.value(res, ("torsion_ratio",)), RD.value(d, ("torsion_ratio",))
+        assert abs(tr / dtr - 1) < 0.10, (rel, tr, dtr)
