@@ -34,6 +34,7 @@ from .problem import Z2, Z3, FitData, ZLayout
 __all__ = [
     "TWO_PI",
     "FLEX_KEYS",
+    "Q_FREE",
     "with_flex",
     "torso_angles",
     "axial_angles",
@@ -81,6 +82,14 @@ def walker_of(theta) -> WalkerParams:
 #: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
 FLEX_KEYS = ("torso_q", "torso_h2", "axial", "seg_asym")
 
+#: which quadrature terms are free: the hip yaw's (``torso_q[1, 1]``) is held at 0, so
+#: the gait phase's origin is the hip yaw's peak (``phi = 0``), as in Table 2's
+#: ``b_y cos``.  Freed too, it is exactly degenerate with the phase (every torso angle
+#: and the oscillation shift together; with the limbs' free Fourier coefficients only
+#: their weak prior pins it): the LM then crawled (torso-only batch: 16 steps median
+#: against 5).  The shoulders' phase relative to the hips stays free.
+Q_FREE = np.array([[1.0, 1.0, 1.0, 1.0], [1.0, 0.0, 1.0, 1.0]])
+
 
 def with_flex(theta) -> dict:
     """``theta`` with the flexible torso leaves added (zero: the thesis's walker)."""
@@ -116,7 +125,7 @@ def torso_angles(theta, phi):
     cols = [-rs[0] * sn, -rs[1] * cs, rs[2] * one, rh[0] * sn, rh[1] * cs, rh[2] * one]
     ang = jnp.stack(cols, -1)
     if "torso_q" in theta:
-        q = theta["torso_q"]
+        q = theta["torso_q"] * Q_FREE
         add = [[q[i, 0] * cs, q[i, 1] * sn, q[i, 2] * cs + q[i, 3] * sn] for i in range(2)]
         ang = ang + jnp.stack(add[0] + add[1], -1)
         c2 = theta["torso_h2"]

@@ -56,7 +56,13 @@ PRIOR_SD = {
     "axial": 15.0,
     # segment-length asymmetry d (right L (1 + d), left L (1 - d)); real: a few %
     "seg_asym": 0.05,
+    # the constant shoulder and hip pitch (deg, mean 0; Table 2's a_z, b_z): only second
+    # order where the limbs hang free of them (torso markers; real data)
+    "pitch": 10.0,
 }
+
+#: which rotation components the ``pitch`` prior holds (x, y: none; z: the constant)
+_PITCH = np.array([0.0, 0.0, 1.0])
 
 
 def make_prior(theta, weight: float, n_data: int, view=None) -> Prior:
@@ -94,6 +100,7 @@ def prior_residuals(theta, prior: Prior):
         for k in ("torso_q", "torso_h2", "axial", "seg_asym")
         if k in theta
     ]
+    r_flex += [theta[k][2:3] / sd["pitch"] for k in ("rot_s", "rot_h")]
     r_wid = jnp.stack(
         [
             (theta["log_s"] - prior.log_s) / sd["log_s"],
@@ -181,6 +188,8 @@ def add_prior(theta, prior: Prior, H, g):
     ):
         if k in theta:
             coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
+    for k in ("rot_s", "rot_h"):
+        coef[k] = w * _PITCH / sd["pitch"]
     mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}
     if prior.view is not None and "az" in theta:  # a known camera (2D)
         for i, k in enumerate(("az", "el")):

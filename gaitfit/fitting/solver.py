@@ -27,6 +27,7 @@ from .problem import FitData, FitOptions, Prior
 
 __all__ = [
     "LAMBDA0",
+    "STAT_TOL",
     "RESULTS",
     "LMState",
     "Solution",
@@ -48,6 +49,16 @@ RESULTS = optx.RESULTS
 #: trials 6.7 -> 5.1 steps, synthetic 3D/2D fits 1-3 fewer, the nine real files the same
 #: total (``scripts/solver_steps.py``), the same optima (indices agree to 1e-7).
 LAMBDA0 = 1e-4
+
+#: the statistical stop (read when :func:`lm` is traced): a step whose Mahalanobis
+#: length ``sqrt(step^T H step / sigma^2)`` (``sigma^2 = cost / dof``) is below this moves
+#: every parameter, and every smooth index, by less than this fraction of its standard
+#: error, so the fit has converged for every purpose the result serves (Bates & Watts
+#: 1981's relative-offset criterion, in its Gauss-Newton-increment form).  The cost
+#: tolerances alone kept the flexible model (issue 13) stepping along curved, weakly
+#: identified valleys (path vs sway, phase vs heading) for 10-20 steps of relative
+#: cost decreases 1e-5 .. 1e-8 that moved the indices by < 0.01 stderr.
+STAT_TOL = 1e-2
 
 
 class LMState(NamedTuple):
@@ -109,7 +120,8 @@ def lm_step(s: LMState, ne, rtol, atol) -> LMState:
     ``ne(x)`` returns :func:`~.normal.normal_equations` at the flat point ``x``.
 
     Stops (``done``) on a relative step below ``rtol``, a relative cost decrease below
-    ``atol``, or a damping above 1e16 (no descent left at working precision)."""
+    ``atol``, a step below :data:`STAT_TOL` standard errors, or a damping above 1e16
+    (no descent left at working precision)."""
     d = jnp.maximum(jnp.diag(s.H), 1e-12 * jnp.max(jnp.diag(s.H)) + 1e-300)
     L = jnp.linalg.cholesky(s.H + s.lam * jnp.diag(d))
     step = -jax.scipy.linalg.cho_solve((L, True), s.g)
@@ -125,7 +137,16 @@ def lm_step(s: LMState, ne, rtol, atol) -> LMState:
     nu_new = jnp.where(ok, 2.0, 2.0 * s.nu)
     small_step = jnp.linalg.norm(step) <= rtol * (jnp.linalg.norm(s.x) + rtol)
     small_gain = ok & ((s.cost - cost_new) <= atol * jnp.maximum(s.cost, 1e-300))
-    done = (s.step > 0) & (small_step | small_gain | (lam_new > 1e16))
+    # the damped step is shorter than the Gauss-Newton one along directions weaker than
+    # lam diag(H): trusted only while the damping is small against the weak directions
+    n_res = jnp.sum(s.r != 0)
+    sigma2 = s.cost / jnp.maximum(n_res - x_new.shape[0], 1)
+    small_offset = (
+        ok
+        & (s.lam <= 1e-3)
+        & (step @ (s.H @ step) <= STAT_TOL**2 * sigma2)
+    )
+    done = (s.step > 0) & (small_step | small_gain | small_offset | (lam_new > 1e16))
     lam_new = jnp.where(s.step == 0, s.lam, lam_new)
 
     def pick(a, b):

@@ -245,7 +245,11 @@ def test_limb_motion_does_not_bias_torso_indices(variant, table3_fits):
         p = pattern(name, torso_length=500.0, limb_deg=limb)
         res = F.fit(_observe3d(p, fps=60, cycles=29, noise_mm=5.0, seed=11))
         I, I0 = res.indices, table3_fits[name]
-        assert I["torsion_ratio"]["value"] == pytest.approx(float(p.torsion_ratio), rel=0.03)
+        # within 3 stated stderr (about 3.5 %) of the truth: the same noise draw puts the
+        # Table 3 walker's 0.98-0.25 torsion 2.2 stderr low (0.2437 +- 0.0029) with the
+        # thesis model too, so a fixed 3 % bound tested the draw, not the limbs
+        e = I["torsion_ratio"]
+        assert abs(e["value"] - float(p.torsion_ratio)) < 3 * e["stderr"]
         assert I["cm"]["value"] == pytest.approx(float(p.cm), abs=0.005)
         assert I["hip_rotation_deg"]["y"]["value"] == pytest.approx(
             float(p.hip_rotation_deg[1]), abs=0.3
