@@ -26,6 +26,7 @@ from ..indices import cutting_torsion_index
 from ..model.walker import body_joints
 from . import diagnostics as dg
 from .forward import walker_of
+from .lines import heading_projector, line_amplitudes_and_grad
 from .normal import frame_scores
 from .problem import FitData
 
@@ -127,13 +128,14 @@ def first_harmonic(th, part: str, axis: int) -> tuple[float, dict]:
     return A, {("rot_" + part, axis): a / A, ("torso_q", 4 * row + axis): q / A}
 
 
-def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
+def derived(th, flat_size: int, lines=None) -> tuple[dict, np.ndarray]:
     """Derived indices and their gradients (10, P) w.r.t. the flat parameter vector
     (delta method): rows cm, torsion ratio, s/h, period, shoulder rotation x y z, hip
-    rotation x y z.  The x and y rotations are first-harmonic amplitudes
-    (:func:`first_harmonic`), z the constant pitch; the torsion ratio is shoulder yaw
-    over hip yaw (Table 2's ``a_y / b_y`` for the thesis's model).  Analytic: the
-    indices depend on a handful of leaves."""
+    rotation x y z.  The x and y rotations are first-harmonic amplitudes: of the lines'
+    angles in the body frame for a 3D fit (``th`` has ``tilt``; ``lines``: ``(bbar,
+    proj)`` of :func:`~.lines.line_amplitudes`), else of the torso angles
+    (:func:`first_harmonic`); z is the constant pitch; the torsion ratio is shoulder yaw
+    over hip yaw (Table 2's ``a_y / b_y`` for the thesis's model)."""
     offsets, o = {}, 0  # ravel_pytree order: sorted keys, each leaf raveled
     for k in sorted(th):
         n = int(np.size(th[k]))
@@ -144,6 +146,11 @@ def derived(th, flat_size: int) -> tuple[dict, np.ndarray]:
     s, h, T = math.exp(ls), math.exp(lh), math.exp(lT)
     rs, rh = np.asarray(th["rot_s"], float), np.asarray(th["rot_h"], float)
     amp = {(p, k): first_harmonic(th, p, k) for p in "sh" for k in range(2)}
+    if "tilt" in th and lines is not None:  # 3D: the lines' angles (issue 13, item 2)
+        val, jac = line_amplitudes_and_grad(th, *lines)
+        for i, key in enumerate((("s", 0), ("s", 1), ("h", 0), ("h", 1))):
+            grads = {(leaf, j): float(jac[leaf][i, j]) for leaf in jac for j in range(jac[leaf].shape[1])}
+            amp[key] = (float(val[i]), {k: v for k, v in grads.items() if v != 0.0})
     A, B = amp[("s", 1)][0], amp[("h", 1)][0]
     vals = {
         "cm": s / (s + h),
@@ -283,7 +290,12 @@ def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -
     th, r, J = run.theta, run.residuals, run.H_data
     scores = _scores(jax.tree.map(jnp.asarray, th), data) if hac else None
     cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores)
-    vals, jac = derived(th, flat.size)
+    lines = None
+    if dim == 3:
+        B, t = np.asarray(data.B)[:T_real], np.asarray(data.t)[:T_real]
+        phi = float(th["phase"]) + t / math.exp(float(th["log_T"]))
+        lines = (B.mean(axis=0), heading_projector(B, t, phi))
+    vals, jac = derived(th, flat.size, lines)
     se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
     if scores is not None:
         # Newey-West over a few cycles is itself noisy and biased low (the scores sum to

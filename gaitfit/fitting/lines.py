@@ -1,0 +1,117 @@
+"""The rotation indices of a fitted 3D walker as line angles (issue 13, build item 2).
+
+A rotation amplitude about an axis is the first-harmonic amplitude, at the gait
+frequency, of that line's angle (the shoulder line, the hip line) in the body frame with
+the heading removed: roll is the line's elevation above the horizontal, yaw its angle in
+the horizontal plane from the walker's facing direction (the direct estimator's
+definition, :func:`gaitfit.direct.direct_series`).  The fitted model's lines are turned
+by its torso angles (:func:`~.forward.torso_angles`, ``R_yaw R_roll R_pitch`` of
+:func:`gaitfit.core.rotations.torso_rotation`) and then by the fitted body tilt, which
+tips the torso's yaw axis off the vertical (a forward lean mixes roll into yaw).
+
+For an upright walker of the thesis's model (Table 2: ``-a_x sin, -a_y cos``; pitch
+applied first, about the line itself) the line's elevation is the roll angle and its
+horizontal angle the yaw angle exactly, so the amplitudes are Table 2's ``a_x, a_y,
+b_x, b_y`` (tests/fitting/test_lines.py).  The amplitude is a DFT over
+:data:`N_PHASE` phases of one cycle: exact for the model's two harmonics.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..core.rotations import rot_y, tilt, torso_rotation
+from .forward import TWO_PI, torso_angles
+
+__all__ = [
+    "N_PHASE",
+    "LINE_LEAVES",
+    "heading_projector",
+    "line_amplitudes",
+    "line_amplitudes_and_grad",
+]
+
+#: phases per cycle of the DFT (the angles carry harmonics 1 and 2 and the small
+#: products of the rotations: 32 phases resolve them to < 1e-12 deg)
+N_PHASE = 32
+
+#: the leaves the line amplitudes depend on (3D fits)
+LINE_LEAVES = ("rot_s", "rot_h", "torso_q", "torso_h2", "tilt", "heading")
+
+_EZ = jnp.array([0.0, 0.0, 1.0])  # body lateral (the lines' rest direction)
+_EX = jnp.array([1.0, 0.0, 0.0])  # body forward
+_EY = jnp.array([0.0, 1.0, 0.0])  # body up
+
+
+def _components(a):
+    """First-harmonic (cos, sin) components of samples ``a`` (N_PHASE,) over one cycle."""
+    w = TWO_PI * jnp.arange(N_PHASE) / N_PHASE
+    return jnp.stack([2.0 * jnp.mean(a * jnp.cos(w)), 2.0 * jnp.mean(a * jnp.sin(w))])
+
+
+def _norm(c):
+    return jnp.sqrt(c @ c + 1e-300)
+
+
+def heading_projector(B, t, phi) -> np.ndarray:
+    """(2, nb): maps the heading spline coefficients to the first-harmonic (cos, sin)
+    components, at the gait phase ``phi`` (T,), of the heading over the fitted frames
+    (``B`` (T, nb), times ``t``), after a cubic trend: the whole body's yaw wobble, which
+    turns both lines (the direct estimator measures yaw from the smooth path direction).
+    The phase is taken at its fitted value (its effect on the projector is second order).
+    """
+    u = (t - t.min()) / max(float(np.ptp(t)), 1e-12) * 2.0 - 1.0
+    X = np.stack([np.ones_like(u), u, u**2, u**3, np.cos(TWO_PI * phi), np.sin(TWO_PI * phi)], -1)
+    return np.linalg.pinv(X)[4:6] @ B
+
+
+def line_amplitudes(leaves: dict, bbar, proj):
+    """(4,) first-harmonic amplitudes in degrees: shoulder roll, shoulder yaw, hip roll,
+    hip yaw.  ``leaves``: the :data:`LINE_LEAVES` of a 3D fit (``heading`` spline
+    coefficients, ``tilt`` (2,) rad); ``bbar`` (nb,): the mean B-spline row over the
+    fitted frames, so that ``bbar @ heading`` is the mean heading that turns the tilt into
+    the walker's own axes (``tilt @ R_y(h) = R_y(h) @ R_y(-h) tilt R_y(h)``); ``proj``
+    (2, nb): :func:`heading_projector`, the heading's own wobble at the gait frequency,
+    added to both yaws (``R_y(d) e_z`` turns a line's horizontal angle by ``d``)."""
+    phi = jnp.arange(N_PHASE) / N_PHASE
+    ang = jnp.deg2rad(torso_angles(leaves, phi))  # (N, 6)
+    h = bbar @ leaves["heading"]
+    Ry = rot_y(h)
+    T = Ry.T @ tilt(leaves["tilt"][0], leaves["tilt"][1]) @ Ry
+    f = T @ _EX
+    f = f - (f @ _EY) * _EY
+    f = f / jnp.linalg.norm(f)
+    r = jnp.cross(f, _EY)
+
+    def angles(a):  # one line: elevation (roll) and horizontal angle (yaw), rad
+        v = T @ torso_rotation(a[0], a[1], a[2]) @ _EZ
+        roll = jnp.arcsin(jnp.clip(v @ _EY, -1.0, 1.0))
+        yaw = jnp.arctan2(v @ f, v @ r)
+        return roll, yaw
+
+    wobble = proj @ leaves["heading"]
+    out = []
+    for part in (ang[:, 0:3], ang[:, 3:6]):
+        roll, yaw = jax.vmap(angles)(part)
+        out += [_norm(_components(roll)), _norm(_components(yaw) + wobble)]
+    return jnp.rad2deg(jnp.stack(out))
+
+
+_value_and_jac = jax.jit(
+    lambda leaves, bbar, proj: (
+        line_amplitudes(leaves, bbar, proj),
+        jax.jacfwd(line_amplitudes)(leaves, bbar, proj),
+    )
+)
+
+
+def line_amplitudes_and_grad(th: dict, bbar, proj) -> tuple[np.ndarray, dict]:
+    """:func:`line_amplitudes` of a fitted ``th`` (numpy) and its Jacobian per leaf
+    (``{leaf: (4, leaf.size)}``, ravel order)."""
+    leaves = {k: jnp.asarray(th[k], dtype=float) for k in LINE_LEAVES}
+    val, jac = _value_and_jac(
+        leaves, jnp.asarray(bbar, dtype=float), jnp.asarray(proj, dtype=float)
+    )
+    return np.asarray(val), {k: np.asarray(v).reshape(4, -1) for k, v in jac.items()}

@@ -1,0 +1,94 @@
+"""The 3D rotation indices as line angles (issue 13, build item 2): equal to Table 2's
+amplitudes for an upright thesis walker, and equal to the direct, model-free estimate of
+the model's own joints when the walker leans (a lean mixes roll into yaw)."""
+
+import numpy as np
+import pytest
+
+from gaitfit import runtime
+from gaitfit.core.rotations import tilt_np, torso_rotation
+from gaitfit.fitting.forward import torso_angles, with_flex
+from gaitfit.fitting.lines import heading_projector, line_amplitudes_and_grad
+
+
+def _theta(rng, lean=(0.0, 0.0)):
+    th = with_flex(
+        {
+            "rot_s": np.array([2.0, -4.5, 3.0]),
+            "rot_h": np.array([3.0, 6.0, -5.0]),
+            "tilt": np.radians(np.asarray(lean, float)),
+            "heading": rng.normal(size=6) * 0.01 + 0.7,
+        }
+    )
+    return th
+
+
+@runtime.float64
+def test_upright_thesis_walker_gives_table2_amplitudes():
+    th = _theta(np.random.default_rng(0))
+    th["heading"] = np.full(6, 0.7)  # a constant heading: no wobble
+    bbar = np.full(6, 1.0 / 6.0)
+    val, _ = line_amplitudes_and_grad(th, bbar, np.zeros((2, 6)))
+    # pitch is applied first, about the line itself: the lines' angles are the torso angles
+    np.testing.assert_allclose(val, [2.0, 4.5, 3.0, 6.0], rtol=1e-10)
+
+
+@runtime.float64
+def test_leaning_flexible_walker_matches_brute_force_line_angles():
+    """Against the line angles measured from rotated unit vectors in numpy, phase by phase,
+    with harmonic regression (no DFT, no JAX): a 12 deg forward lean and a free phase."""
+    rng = np.random.default_rng(1)
+    th = _theta(rng, lean=(3.0, 12.0))
+    th["torso_q"] = rng.normal(size=(2, 4)) * 2.0
+    th["torso_h2"] = rng.normal(size=(6, 2)) * 1.0
+    th["heading"] = np.full(6, 0.7)
+    bbar = np.full(6, 1.0 / 6.0)
+    val, jac = line_amplitudes_and_grad(th, bbar, np.zeros((2, 6)))
+    phi = np.linspace(0, 1, 400, endpoint=False)
+    ang = np.radians(np.asarray(torso_angles(th, phi)))
+    h = 0.7
+    Ry = np.array([[np.cos(h), 0, np.sin(h)], [0, 1, 0], [-np.sin(h), 0, np.cos(h)]])
+    Tw = tilt_np(*th["tilt"]) @ Ry  # world: tilt applied outside the heading
+    fw = Tw @ np.array([1.0, 0, 0])
+    fw[1] = 0.0
+    fw /= np.linalg.norm(fw)
+    rw = np.cross(fw, [0, 1.0, 0])
+    X = np.stack([np.ones_like(phi), np.cos(2 * np.pi * phi), np.sin(2 * np.pi * phi)], -1)
+    want = []
+    for sl in (slice(0, 3), slice(3, 6)):
+        v = np.stack([Tw @ np.asarray(torso_rotation(*a)) @ [0, 0, 1.0] for a in ang[:, sl]])
+        roll = np.degrees(np.arcsin(v[:, 1]))
+        yaw = np.degrees(np.arctan2(v @ fw, v @ rw))
+        for y in (roll, yaw):
+            c, *_ = np.linalg.lstsq(X, y, rcond=None)
+            want.append(np.hypot(c[1], c[2]))
+    np.testing.assert_allclose(val, want, rtol=1e-6)
+    # the lean mixes the roll into the yaw: the yaws differ from the upright walker's
+    upright = line_amplitudes_and_grad({**th, "tilt": np.zeros(2)}, bbar, np.zeros((2, 6)))[0]
+    assert np.all(np.abs(val[[1, 3]] - upright[[1, 3]]) > 0.03), (val, upright)
+    # the gradient against central differences
+    e = 1e-6
+    for leaf in ("rot_h", "tilt", "torso_q"):
+        for i in range(np.size(th[leaf])):
+            tp, tm = dict(th), dict(th)
+            tp[leaf] = np.array(th[leaf], float).reshape(-1).copy()
+            tm[leaf] = tp[leaf].copy()
+            tp[leaf][i] += e
+            tm[leaf][i] -= e
+            tp[leaf] = tp[leaf].reshape(np.shape(th[leaf]))
+            tm[leaf] = tm[leaf].reshape(np.shape(th[leaf]))
+            fd = (
+                line_amplitudes_and_grad(tp, bbar, np.zeros((2, 6)))[0]
+                - line_amplitudes_and_grad(tm, bbar, np.zeros((2, 6)))[0]
+            ) / (2 * e)
+            np.testing.assert_allclose(jac[leaf][:, i], fd, rtol=1e-5, atol=1e-7)
+
+
+def test_heading_wobble_at_the_gait_frequency_is_projected():
+    t = np.linspace(0, 3.0, 300)
+    phi = 0.3 + t / 1.1
+    # a basis that holds a trend and the wobble exactly
+    B = np.stack([np.ones_like(t), t, t**2, np.cos(2 * np.pi * phi), np.sin(2 * np.pi * phi)], -1)
+    P = heading_projector(B, t, phi)
+    coef = np.array([0.2, 0.1, -0.05, 0.03, -0.04])
+    assert P @ coef == pytest.approx([0.03, -0.04], abs=1e-10)
