@@ -34,7 +34,6 @@ from .problem import Z2, Z3, FitData, ZLayout
 __all__ = [
     "TWO_PI",
     "FLEX_KEYS",
-    "Q_FREE",
     "with_flex",
     "torso_angles",
     "axial_angles",
@@ -82,13 +81,11 @@ def walker_of(theta) -> WalkerParams:
 #: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
 FLEX_KEYS = ("torso_q", "torso_h2", "axial", "seg_asym")
 
-#: which quadrature terms are free: the hip yaw's (``torso_q[1, 1]``) is held at 0, so
-#: the gait phase's origin is the hip yaw's peak (``phi = 0``), as in Table 2's
-#: ``b_y cos``.  Freed too, it is exactly degenerate with the phase (every torso angle
-#: and the oscillation shift together; with the limbs' free Fourier coefficients only
-#: their weak prior pins it): the LM then crawled (torso-only batch: 16 steps median
-#: against 5).  The shoulders' phase relative to the hips stays free.
-Q_FREE = np.array([[1.0, 1.0, 1.0, 1.0], [1.0, 0.0, 1.0, 1.0]])
+# The gait phase's origin is left to the limbs (their prior is Table 3 at phase 0): all
+# quadrature terms are free.  Holding the hip yaw's at 0 instead (the phase origin at the
+# hip yaw's peak) was measured: the legs' prior then pulled the phase off a lagging hip
+# yaw and its amplitude came out up to 10 % low on noise-free realistic walkers
+# (model/realistic.py; 4.32 -> 3.88 deg), against 1-2 % free.
 
 
 def with_flex(theta) -> dict:
@@ -125,7 +122,7 @@ def torso_angles(theta, phi):
     cols = [-rs[0] * sn, -rs[1] * cs, rs[2] * one, rh[0] * sn, rh[1] * cs, rh[2] * one]
     ang = jnp.stack(cols, -1)
     if "torso_q" in theta:
-        q = theta["torso_q"] * Q_FREE
+        q = theta["torso_q"]
         add = [[q[i, 0] * cs, q[i, 1] * sn, q[i, 2] * cs + q[i, 3] * sn] for i in range(2)]
         ang = ang + jnp.stack(add[0] + add[1], -1)
         c2 = theta["torso_h2"]

@@ -94,10 +94,7 @@ def param_groups(theta, data: FitData, zlive=None):
         oq = offset["torso_q"] + np.arange(8).reshape(2, 4)  # rows shoulder, hip
         sh0, hp0 = Z.SHOULDER.start, Z.HIP.start
         add([sh0, hp0], None, _D2R * cs[:, None], oq[:, 0:1])  # roll: cos f
-        # yaw: sin f, the shoulders' only (forward.Q_FREE: the hip yaw's is held at 0;
-        # no datum moves it, so it joins the dead parameters, pinned by its prior)
-        add([sh0 + 1], None, _D2R * sn[:, None], oq[0:1, 1:2])
-        dead.append(int(oq[1, 1]))
+        add([sh0 + 1, hp0 + 1], None, _D2R * sn[:, None], oq[:, 1:2])  # yaw: sin f
         add([sh0 + 2, hp0 + 2], None, _D2R * jnp.stack([cs, sn], -1), oq[:, 2:4])  # pitch
         w2 = 2 * TWO_PI * phi
         b2 = _D2R * jnp.stack([jnp.cos(w2), jnp.sin(w2)], -1)

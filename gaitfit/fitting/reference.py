@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 from jax.flatten_util import ravel_pytree
 
-from .forward import Q_FREE, TWO_PI, dz_dphi, frame_z, phase_terms, world_of
+from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
 from .normal import normal_equations
 from .objective import prior_residuals, weighted_residuals
 from .problem import Z2, Z3, FitData, Prior, ZLayout
@@ -68,7 +68,7 @@ def predict_and_jac(theta, data: FitData):
         q_axis = [0, 1, 2, 2]
         blocks["torso_q"] = jnp.stack(
             [
-                Jt[..., 3 * i + q_axis[k]] * q_basis[k][:, None, None] * Q_FREE[i, k]
+                Jt[..., 3 * i + q_axis[k]] * q_basis[k][:, None, None]
                 for i in range(2)
                 for k in range(4)
             ],
