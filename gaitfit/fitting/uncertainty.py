@@ -71,6 +71,15 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
     :data:`HAC_CYCLES` of a cycle (residuals correlated in time, as the misfit of a
     model to a real walker is, leave it honest), times ``n / dof``; without, the
     former ``s^2 (1 + rho) / (1 - rho) H^-1``.
+
+    The flexible model (``torso_q`` present) has an exact gauge freedom: shifting the
+    gait phase while turning every free-phase Fourier pair (torso, limbs, oscillation,
+    axial rotation) back leaves every joint where it was; only the limbs' weak prior
+    (left out here) pins it.  Every index is invariant under it (amplitudes, widths,
+    period), so its gradient is orthogonal to that direction and any gauge fixing gives
+    the same index covariance: the phase's own diagonal is raised to the largest one
+    (without this, the near-null direction's 1e14-sized variance leaked into the yaws'
+    stderr through rounding: 07_01's shoulder yaw 4.5 +- 3.2 deg against +- 0.4).
     """
     flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
     Hd = np.asarray(Hd)
@@ -93,7 +102,13 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
             den += float(b @ b)
     rho = float(np.clip(num / den, 0.0, 0.95)) if den > 0 else 0.0
     infl = (1 + rho) / (1 - rho)
-    JTJ = Hd[np.ix_(active, active)]
+    JTJ = Hd[np.ix_(active, active)].copy()
+    if "torso_q" in th:  # the flexible model: fix the phase gauge (see below)
+        offs = np.cumsum([0] + [int(np.size(th[k])) for k in sorted(th)])
+        i_ph = int(offs[sorted(th).index("phase")])
+        if active[i_ph]:
+            j = int(np.sum(active[:i_ph]))
+            JTJ[j, j] += float(np.max(np.diag(JTJ)))
     evals, evecs = np.linalg.eigh(JTJ)
     floor = max(evals.max(), 1e-300) * 1e-14
     inv = (evecs / np.maximum(evals, floor)) @ evecs.T
