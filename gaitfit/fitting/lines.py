@@ -67,27 +67,39 @@ def heading_projector(B, t, phi) -> np.ndarray:
     return np.linalg.pinv(X)[4:6] @ B
 
 
-def line_amplitudes(leaves: dict, bbar, proj):
+def line_amplitudes(leaves: dict, bbar, proj, R_align, travel):
     """(4,) first-harmonic amplitudes in degrees: shoulder roll, shoulder yaw, hip roll,
-    hip yaw.  ``leaves``: the :data:`LINE_LEAVES` of a 3D fit (``heading`` spline
-    coefficients, ``tilt`` (2,) rad); ``bbar`` (nb,): the mean B-spline row over the
-    fitted frames, so that ``bbar @ heading`` is the mean heading that turns the tilt into
-    the walker's own axes (``tilt @ R_y(h) = R_y(h) @ R_y(-h) tilt R_y(h)``); ``proj``
-    (2, nb): :func:`heading_projector`, the heading's own wobble at the gait frequency,
-    added to both yaws (``R_y(d) e_z`` turns a line's horizontal angle by ``d``)."""
+    hip yaw.
+
+    ``leaves``: the :data:`LINE_LEAVES` of a 3D fit (``heading`` spline coefficients,
+    ``tilt`` (2,) rad); ``bbar`` (nb,): the mean B-spline row over the fitted frames
+    (``bbar @ heading``: the mean heading); ``proj`` (2, nb): :func:`heading_projector`,
+    the heading's own wobble at the gait frequency, added to both yaws (``R_y(d) e_z``
+    turns a line's horizontal angle by ``d``); ``R_align`` (3, 3): the problem's axes;
+    ``travel`` (3,): the unit direction of travel in data axes (the fitted path's
+    displacement), or zeros for a walker that does not travel (then its facing).
+
+    The frame is the direct estimator's (:func:`gaitfit.direct.walking_up`): up is the
+    model's body vertical ``R_align tilt e_y`` without its component along the travel
+    (a forward lean is not a change of the vertical; a tilt that only corrects data
+    recorded in a rotated frame turns the walker and the frame alike), forward the
+    travel perpendicular to it."""
     phi = jnp.arange(N_PHASE) / N_PHASE
     ang = jnp.deg2rad(torso_angles(leaves, phi))  # (N, 6)
-    h = bbar @ leaves["heading"]
-    Ry = rot_y(h)
-    T = Ry.T @ tilt(leaves["tilt"][0], leaves["tilt"][1]) @ Ry
-    f = T @ _EX
-    f = f - (f @ _EY) * _EY
+    A = R_align @ tilt(leaves["tilt"][0], leaves["tilt"][1])
+    M = A @ rot_y(bbar @ leaves["heading"])
+    ub = A @ _EY
+    moving = jnp.linalg.norm(travel) > 0.5
+    f0 = jnp.where(moving, travel, M @ _EX)
+    u = ub - (ub @ f0) * f0
+    u = u / jnp.linalg.norm(u)
+    f = f0 - (f0 @ u) * u
     f = f / jnp.linalg.norm(f)
-    r = jnp.cross(f, _EY)
+    r = jnp.cross(f, u)
 
     def angles(a):  # one line: elevation (roll) and horizontal angle (yaw), rad
-        v = T @ torso_rotation(a[0], a[1], a[2]) @ _EZ
-        roll = jnp.arcsin(jnp.clip(v @ _EY, -1.0, 1.0))
+        v = M @ torso_rotation(a[0], a[1], a[2]) @ _EZ
+        roll = jnp.arcsin(jnp.clip(v @ u, -1.0, 1.0))
         yaw = jnp.arctan2(v @ f, v @ r)
         return roll, yaw
 
@@ -100,18 +112,19 @@ def line_amplitudes(leaves: dict, bbar, proj):
 
 
 _value_and_jac = jax.jit(
-    lambda leaves, bbar, proj: (
-        line_amplitudes(leaves, bbar, proj),
-        jax.jacfwd(line_amplitudes)(leaves, bbar, proj),
-    )
+    lambda leaves, *a: (line_amplitudes(leaves, *a), jax.jacfwd(line_amplitudes)(leaves, *a))
 )
 
 
-def line_amplitudes_and_grad(th: dict, bbar, proj) -> tuple[np.ndarray, dict]:
+def line_amplitudes_and_grad(
+    th: dict, bbar, proj, R_align=None, travel=None
+) -> tuple[np.ndarray, dict]:
     """:func:`line_amplitudes` of a fitted ``th`` (numpy) and its Jacobian per leaf
-    (``{leaf: (4, leaf.size)}``, ravel order)."""
+    (``{leaf: (4, leaf.size)}``, ravel order); ``R_align`` default the identity,
+    ``travel`` default none (the facing)."""
     leaves = {k: jnp.asarray(th[k], dtype=float) for k in LINE_LEAVES}
-    val, jac = _value_and_jac(
-        leaves, jnp.asarray(bbar, dtype=float), jnp.asarray(proj, dtype=float)
-    )
+    R = np.eye(3) if R_align is None else np.asarray(R_align, float)
+    tv = np.zeros(3) if travel is None else np.asarray(travel, float)
+    args = [jnp.asarray(x, dtype=float) for x in (bbar, proj, R, tv)]
+    val, jac = _value_and_jac(leaves, *args)
     return np.asarray(val), {k: np.asarray(v).reshape(4, -1) for k, v in jac.items()}

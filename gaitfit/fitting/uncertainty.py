@@ -309,7 +309,11 @@ def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -
     if dim == 3:
         B, t = np.asarray(data.B)[:T_real], np.asarray(data.t)[:T_real]
         phi = float(th["phase"]) + t / math.exp(float(th["log_T"]))
-        lines = (B.mean(axis=0), heading_projector(B, t, phi))
+        path = np.asarray(th["path"], float)
+        move = (B[-1] - B[0]) @ path
+        L = math.exp(float(th["log_L"]))  # data units per torso
+        travel = move / np.linalg.norm(move) if np.linalg.norm(move) > L else np.zeros(3)
+        lines = (B.mean(axis=0), heading_projector(B, t, phi), np.asarray(data.R_align), travel)
     vals, jac = derived(th, flat.size, lines)
     se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
     if scores is not None:

@@ -43,28 +43,34 @@ def test_leaning_flexible_walker_matches_brute_force_line_angles():
     th["torso_h2"] = rng.normal(size=(6, 2)) * 1.0
     th["heading"] = np.full(6, 0.7)
     bbar = np.full(6, 1.0 / 6.0)
-    val, jac = line_amplitudes_and_grad(th, bbar, np.zeros((2, 6)))
-    phi = np.linspace(0, 1, 400, endpoint=False)
-    ang = np.radians(np.asarray(torso_angles(th, phi)))
     h = 0.7
     Ry = np.array([[np.cos(h), 0, np.sin(h)], [0, 1, 0], [-np.sin(h), 0, np.cos(h)]])
+    travel = Ry @ np.array([1.0, 0, 0])  # walking where the walker faces, level
+    val, jac = line_amplitudes_and_grad(th, bbar, np.zeros((2, 6)), np.eye(3), travel)
+    phi = np.linspace(0, 1, 400, endpoint=False)
+    ang = np.radians(np.asarray(torso_angles(th, phi)))
     Tw = tilt_np(*th["tilt"]) @ Ry  # world: tilt applied outside the heading
-    fw = Tw @ np.array([1.0, 0, 0])
-    fw[1] = 0.0
+    # the direct estimator's frame: up = the body vertical less its part along the travel
+    uw = tilt_np(*th["tilt"]) @ np.array([0, 1.0, 0])
+    uw = uw - (uw @ travel) * travel
+    uw /= np.linalg.norm(uw)
+    fw = travel - (travel @ uw) * uw
     fw /= np.linalg.norm(fw)
-    rw = np.cross(fw, [0, 1.0, 0])
+    rw = np.cross(fw, uw)
     X = np.stack([np.ones_like(phi), np.cos(2 * np.pi * phi), np.sin(2 * np.pi * phi)], -1)
     want = []
     for sl in (slice(0, 3), slice(3, 6)):
         v = np.stack([Tw @ np.asarray(torso_rotation(*a)) @ [0, 0, 1.0] for a in ang[:, sl]])
-        roll = np.degrees(np.arcsin(v[:, 1]))
+        roll = np.degrees(np.arcsin(v @ uw))
         yaw = np.degrees(np.arctan2(v @ fw, v @ rw))
         for y in (roll, yaw):
             c, *_ = np.linalg.lstsq(X, y, rcond=None)
             want.append(np.hypot(c[1], c[2]))
     np.testing.assert_allclose(val, want, rtol=1e-6)
     # the lean mixes the roll into the yaw: the yaws differ from the upright walker's
-    upright = line_amplitudes_and_grad({**th, "tilt": np.zeros(2)}, bbar, np.zeros((2, 6)))[0]
+    upright = line_amplitudes_and_grad(
+        {**th, "tilt": np.zeros(2)}, bbar, np.zeros((2, 6)), np.eye(3), travel
+    )[0]
     assert np.all(np.abs(val[[1, 3]] - upright[[1, 3]]) > 0.03), (val, upright)
     # the gradient against central differences
     e = 1e-6
@@ -77,9 +83,9 @@ def test_leaning_flexible_walker_matches_brute_force_line_angles():
             tm[leaf][i] -= e
             tp[leaf] = tp[leaf].reshape(np.shape(th[leaf]))
             tm[leaf] = tm[leaf].reshape(np.shape(th[leaf]))
+            args = (bbar, np.zeros((2, 6)), np.eye(3), travel)
             fd = (
-                line_amplitudes_and_grad(tp, bbar, np.zeros((2, 6)))[0]
-                - line_amplitudes_and_grad(tm, bbar, np.zeros((2, 6)))[0]
+                line_amplitudes_and_grad(tp, *args)[0] - line_amplitudes_and_grad(tm, *args)[0]
             ) / (2 * e)
             np.testing.assert_allclose(jac[leaf][:, i], fd, rtol=1e-5, atol=1e-7)
 
