@@ -77,10 +77,11 @@ def walker_of(theta) -> WalkerParams:
 #: ``torso_h2`` (6, 2) rows shoulder roll, yaw, pitch, hip roll, yaw, pitch; columns
 #: cos 2f, sin 2f (deg): the second harmonic; ``axial`` (2, 3) rows right, left femur;
 #: columns const, cos f, sin f (deg): the femurs' axial rotation (z ``AXIAL``);
+#: ``axial_arm`` (2, 3) the same for the right and left humerus (z ``AXIAL_ARM``);
 #: ``seg_asym`` (4,): femur, tibia, humerus, ulna asymmetry ``d`` (right ``L (1 + d)``,
 #: left ``L (1 - d)``; z ``ASYM``).  All zero
 #: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
-FLEX_KEYS = ("torso_q", "torso_h2", "axial", "seg_asym")
+FLEX_KEYS = ("torso_q", "torso_h2", "axial", "axial_arm", "seg_asym")
 
 #: which quadrature terms are free: the hip yaw's (``torso_q[1, 1]``) is held at 0, so
 #: the gait phase's origin is the hip yaw's peak (``phi = 0``), as in Table 2's
@@ -91,23 +92,29 @@ FLEX_KEYS = ("torso_q", "torso_h2", "axial", "seg_asym")
 Q_FREE = np.array([[1.0, 1.0, 1.0, 1.0], [1.0, 0.0, 1.0, 1.0]])
 
 
+_AXIAL_KEYS = ("axial", "axial_arm")  # z AXIAL, AXIAL_ARM (contiguous)
+_Z_AX = slice(ZLayout.AXIAL.start, ZLayout.AXIAL_ARM.stop)
+
+
 def with_flex(theta) -> dict:
     """``theta`` with the flexible torso leaves added (zero: the thesis's walker)."""
     th = dict(theta)
     th.setdefault("torso_q", np.zeros((2, 4)))
     th.setdefault("torso_h2", np.zeros((6, 2)))
     th.setdefault("axial", np.zeros((2, 3)))
+    th.setdefault("axial_arm", np.zeros((2, 3)))
     th.setdefault("seg_asym", np.zeros(4))
     return th
 
 
 def axial_angles(theta, phi):
-    """(T, 2) right and left femur axial angles in deg (zero without ``axial``)."""
-    if "axial" not in theta:
-        return jnp.zeros(phi.shape + (2,))
+    """(T, 4) axial angles in deg: right, left femur (``axial``), right, left humerus
+    (``axial_arm``), each ``const + c cos f + s sin f`` (zero where the leaf is absent;
+    Table 3's y = 0)."""
     w = TWO_PI * phi
     b = jnp.stack([jnp.ones_like(w), jnp.cos(w), jnp.sin(w)], -1)
-    return b @ theta["axial"].T
+    zero = jnp.zeros(phi.shape + (2,))
+    return jnp.concatenate([b @ theta[k].T if k in theta else zero for k in _AXIAL_KEYS], -1)
 
 
 def torso_angles(theta, phi):
@@ -167,7 +174,8 @@ def frame_z(theta, data: FitData, dim: int):
         x = jnp.atleast_1d(x)
         return jnp.broadcast_to(x, (n, x.shape[0]))
 
-    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL, ASYM, OSC, SCALE, placement
+    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL + AXIAL_ARM, ASYM, OSC,
+    # SCALE, placement
     cols = [
         torso,
         limb,
@@ -221,16 +229,16 @@ def dz_dphi(theta, data: FitData, nz: int):
     _, d_torso = jax.jvp(lambda p: torso_angles(theta, p), (phi,), (jnp.ones_like(phi),))
     dz = dz.at[:, 0:6].set(_D2R * d_torso)
     _, d_ax = jax.jvp(lambda p: axial_angles(theta, p), (phi,), (jnp.ones_like(phi),))
-    dz = dz.at[:, Z.AXIAL].set(_D2R * d_ax)
+    dz = dz.at[:, _Z_AX].set(_D2R * d_ax)
     dz = dz.at[:, Z.LIMB].set(_D2R * (dbasis @ theta["limb"].reshape(16, -1).T))
     return dz.at[:, Z.OSC].set(db4 @ theta["osc"].T)
 
 
 def world3(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 46).
+    """One frame, 3D: joints in data axes and ``d joints / d z`` (13, 3, 48).
 
-    ``joints`` and ``cols`` (static; local z columns, default all 36) restrict the
-    output to those joints and to the columns ``cols + (36..45)``."""
+    ``joints`` and ``cols`` (static; local z columns, default all 38) restrict the
+    output to those joints and to the columns ``cols + (38..47)``."""
     X, Jl = local_joints_and_jacobian(z, joints, cols)
     nj = len(joints)
     osc, L = z[Z3.OSC], z[Z3.SCALE]
@@ -255,7 +263,7 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
 
 
 def world2(z, R_align, joints=ALL_JOINTS, cols=None):
-    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 44)
+    """One frame, 2D image (y down): joints and ``d joints / d z`` (13, 2, 46)
     (``joints``, ``cols``: as :func:`world3`)."""
     del R_align
     X, Jl = local_joints_and_jacobian(z, joints, cols)

@@ -102,9 +102,10 @@ def param_groups(theta, data: FitData, zlive=None):
         w2 = 2 * TWO_PI * phi
         b2 = _D2R * jnp.stack([jnp.cos(w2), jnp.sin(w2)], -1)
         add(np.r_[_range(Z.SHOULDER), _range(Z.HIP)], None, b2, offset["torso_h2"] + np.arange(12))
-    if "axial" in theta:  # femur axial rotation (2, 3): const, cos f, sin f (deg)
-        b3 = _D2R * jnp.stack([one, cs, sn], -1)
-        add(_range(Z.AXIAL), None, b3, offset["axial"] + np.arange(6))
+    b3 = _D2R * jnp.stack([one, cs, sn], -1)  # axial rotations: const, cos f, sin f (deg)
+    for key, zs in (("axial", Z.AXIAL), ("axial_arm", Z.AXIAL_ARM)):  # femur, humerus (2, 3)
+        if key in theta:
+            add(_range(zs), None, b3, offset[key] + np.arange(6))
     add(
         [nz],
         None,

@@ -54,6 +54,13 @@ PRIOR_SD = {
     "torso_h2": 5.0,
     # femur axial rotation (deg, mean 0 = Table 3's y = 0); real walkers 5-10 deg
     "axial": 15.0,
+    # humerus axial rotation (deg, mean 0 = Table 3's y = 0): the arm's swing plane
+    # turned about the shoulder girdle's vertical.  With elbow and wrist as points it is
+    # matched frame by frame by the humerus's flexion/abduction and the forearm's
+    # abduction; only the limbs' truncated Fourier series separate it (data-only stderr
+    # of the constant ~290 deg, of cos/sin ~30-70 deg: 3 cycles, 5 mm noise), so this
+    # ridge decides it on real data
+    "axial_arm": 20.0,
     # segment-length asymmetry d (right L (1 + d), left L (1 - d)); real: a few %
     "seg_asym": 0.05,
     # the constant shoulder and hip pitch (deg, mean 0; Table 2's a_z, b_z): only second
@@ -97,7 +104,7 @@ def prior_residuals(theta, prior: Prior):
     r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
     r_flex = [
         theta[k].reshape(-1) / sd[k]
-        for k in ("torso_q", "torso_h2", "axial", "seg_asym")
+        for k in ("torso_q", "torso_h2", "axial", "axial_arm", "seg_asym")
         if k in theta
     ]
     r_flex += [theta[k][2:3] / sd["pitch"] for k in ("rot_s", "rot_h")]
@@ -184,6 +191,7 @@ def add_prior(theta, prior: Prior, H, g):
         "torso_q",
         "torso_h2",
         "axial",
+        "axial_arm",
         "seg_asym",
     ):
         if k in theta:

@@ -116,8 +116,8 @@ class ZLayout:
 
     ``z`` holds, per frame: the shoulder and hip (roll, yaw, pitch) angles in rad, the 16
     limb angles (8 segments x (x, z)) in rad, the widths ``s`` and ``h``, the 4 segment
-    lengths and the head offset (torso units), the femurs' axial angles (rad) and the
-    segment-length asymmetries: the :data:`NZ_LOCAL` local components of
+    lengths and the head offset (torso units), the femurs' and humeri's axial angles
+    (rad) and the segment-length asymmetries: the :data:`NZ_LOCAL` local components of
     :func:`gaitfit.model.kinematics.local_joints_and_jacobian`; then the whole-body
     oscillation (torso units) and the scale ``L`` (data units per torso), then the
     placement in the data (:data:`Z3`, :data:`Z2`).
@@ -130,11 +130,13 @@ class ZLayout:
     H = 23
     SEG = slice(24, 28)
     HEAD = slice(28, 30)
+    #: axial rotations (rad): right, left femur, then right, left humerus (``AXIAL_ARM``)
     AXIAL = slice(30, 32)
-    ASYM = slice(32, 36)
+    AXIAL_ARM = slice(32, 34)
+    ASYM = slice(34, 38)
     LOCAL = NZ_LOCAL
-    OSC = slice(36, 39)
-    SCALE = 39
+    OSC = slice(38, 41)
+    SCALE = 41
     #: the path's components (data units), after the placement angles
     PATH: slice
     SIZE: int
@@ -144,24 +146,25 @@ class ZLayout:
 class Z3(ZLayout):
     """3D placement: heading (rad), tilt (2, rad), Cm path (3, data units)."""
 
-    HEADING = 40
-    TILT = slice(41, 43)
-    PATH = slice(43, 46)
-    SIZE = 46
+    HEADING = 42
+    TILT = slice(43, 45)
+    PATH = slice(45, 48)
+    SIZE = 48
     DIM = 3
 
 
 class Z2(ZLayout):
     """2D image placement: azimuth and elevation (deg), image path (2, px)."""
 
-    AZIMUTH = 40
-    ELEVATION = 41
-    PATH = slice(42, 44)
-    SIZE = 44
+    AZIMUTH = 42
+    ELEVATION = 43
+    PATH = slice(44, 46)
+    SIZE = 46
     DIM = 2
 
 
-assert ZLayout.OSC.start == NZ_LOCAL
+assert ZLayout.OSC.start == NZ_LOCAL == ZLayout.ASYM.stop
+assert ZLayout.AXIAL.stop == ZLayout.AXIAL_ARM.start
 
 
 def z_layout(dim: int) -> type[ZLayout]:

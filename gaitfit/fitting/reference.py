@@ -78,9 +78,10 @@ def predict_and_jac(theta, data: FitData):
         blocks["torso_h2"] = jnp.einsum("tjda,tk->tjdak", Jt, b2).reshape(lead + (-1,))
     if "seg_asym" in theta:
         blocks["seg_asym"] = Jz[..., Z.ASYM]
-    if "axial" in theta:
-        b3 = d2r * jnp.stack([jnp.ones_like(cs), cs, sn], -1)
-        blocks["axial"] = jnp.einsum("tjda,tk->tjdak", Jz[..., Z.AXIAL], b3).reshape(lead + (-1,))
+    b3 = d2r * jnp.stack([jnp.ones_like(cs), cs, sn], -1)
+    for key, zs in (("axial", Z.AXIAL), ("axial_arm", Z.AXIAL_ARM)):  # femur, humerus
+        if key in theta:
+            blocks[key] = jnp.einsum("tjda,tk->tjdak", Jz[..., zs], b3).reshape(lead + (-1,))
     if dim == 3:
         blocks["heading"] = Jz[..., Z3.HEADING][..., None] * B[:, None, None, :]
         blocks["tilt"] = Jz[..., Z3.TILT]

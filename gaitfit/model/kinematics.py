@@ -23,9 +23,12 @@ from ..core.rotations import limb_rotation, matmul3, matvec3, rot_x, rot_y, tors
 __all__ = ["local_joints_and_jacobian", "live_columns", "NZ_LOCAL", "ALL_JOINTS"]
 
 #: number of per-frame local quantities: 6 torso angles, 16 limb angles, s, h,
-#: 4 segment lengths, 2 head offsets, 2 femur axial angles (right, left), 4 segment
-#: length asymmetries.
-NZ_LOCAL = 36
+#: 4 segment lengths, 2 head offsets, 2 femur and 2 humerus axial angles (right, left),
+#: 4 segment length asymmetries.
+NZ_LOCAL = 38
+_SEG0 = 24  # first segment-length column (femur, tibia, humerus, ulna)
+_AX0 = 30  # axial angles: right, left femur, right, left humerus
+_ASYM0 = 34  # segment-length asymmetries (same order as the lengths)
 _EX = np.array([1.0, 0.0, 0.0])  # numpy constants: nothing compiles at import
 _EY = np.array([0.0, 1.0, 0.0])
 _EZ = np.array([0.0, 0.0, 1.0])
@@ -39,7 +42,7 @@ ALL_JOINTS = tuple(range(13))
 
 @functools.cache
 def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
-    """The local z columns (of ``0..29``) that move any of ``joints`` (sorted): the
+    """The local z columns (of ``0..NZ_LOCAL-1``) that move any of ``joints`` (sorted): the
     structural non-zeros of the Jacobian, read off the columns that
     :func:`local_joints_and_jacobian` writes for them (one abstract trace per joint set,
     no kernel compiled)."""
@@ -56,17 +59,19 @@ def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
 
 
 def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
-    """Joints relative to Cm (torso units, body axes) and ``d joints / d z[:36]``.
+    """Joints relative to Cm (torso units, body axes) and ``d joints / d z[:38]``.
 
     ``z[0:3]`` shoulder (roll, yaw, pitch), ``z[3:6]`` hip, ``z[6:22]`` limb angles
     (8 segments x (x, z), Table 3 signs), ``z[22]`` s, ``z[23]`` h, ``z[24:28]`` femur,
     tibia, humerus, ulna, ``z[28:30]`` head (up, forward), ``z[30:32]`` the right and
     left femur's axial rotation (about the pelvis's vertical through the hip joint,
     before Table 3's flexion/abduction; 0 = Table 3, where the legs yaw with the pelvis),
-    ``z[32:36]`` the segment lengths' asymmetry ``d`` (right ``L (1 + d)``, left
-    ``L (1 - d)``; femur, tibia, humerus, ulna); angles in radians.
+    ``z[32:34]`` the right and left humerus's (about the shoulder girdle's vertical
+    through the shoulder joint, likewise; 0 = Table 3's y = 0), ``z[34:38]`` the segment
+    lengths' asymmetry ``d`` (right ``L (1 + d)``, left ``L (1 - d)``; femur, tibia,
+    humerus, ulna); angles in radians.
     ``joints`` (static indices into :data:`gaitfit.trajectory.JOINTS`) and ``cols``
-    (static local z columns; default all 36) select what is built: only those joints
+    (static local z columns; default all 38) select what is built: only those joints
     and columns are computed, so a fit of torso markers does not pay for the limbs.
     Returns ``(X (len(joints), 3), J (len(joints), 3, len(cols)))``.
     """
@@ -159,11 +164,12 @@ def _joints_and_columns(z, joints):
     def chain(top, j_root, j_mid, j_end, i, L1, L2, c_L1, c_L2, sg, c_ax=None):
         """A two-segment limb hanging from ``j_root`` (segment angles ``la[i]``,
         ``la[i + 1]``; z columns ``6 + 2 i ...``, length columns ``c_L1``, ``c_L2``,
-        their asymmetry columns ``c_L + 8`` with side sign ``sg``; ``c_ax``: the column
-        of the proximal segment's axial rotation, if any)."""
+        their asymmetry columns ``a_L1``, ``a_L2`` with side sign ``sg``; ``c_ax``: the
+        column of the proximal segment's axial rotation, if any)."""
         if not need & {j_mid, j_end}:
             return
-        f1, f2 = 1.0 + sg * z[c_L1 + 8], 1.0 + sg * z[c_L2 + 8]
+        a_L1, a_L2 = c_L1 - _SEG0 + _ASYM0, c_L2 - _SEG0 + _ASYM0
+        f1, f2 = 1.0 + sg * z[a_L1], 1.0 + sg * z[a_L2]
         L1n, L2n = L1, L2  # the mean lengths (the asymmetry's derivatives)
         L1, L2 = L1 * f1, L2 * f2
         Rpar, ang_cols, w_ang = top
@@ -186,16 +192,16 @@ def _joints_and_columns(z, joints):
             for k, w in enumerate(prox):
                 D[j][c0 + k] = jnp.cross(w, X[j] - X[j_root])
             D[j][c_L1] = -f1 * Rp[:, 1]
-            D[j][c_L1 + 8] = -sg * L1n * Rp[:, 1]
+            D[j][a_L1] = -sg * L1n * Rp[:, 1]
             if c_ax is not None:
                 D[j][c_ax] = jnp.cross(w_ax, X[j] - X[j_root])
         for k, w in enumerate(dist):
             D[j_end][c0 + 2 + k] = jnp.cross(w, X[j_end] - X[j_mid])
         D[j_end][c_L2] = -f2 * Rd[:, 1]
-        D[j_end][c_L2 + 8] = -sg * L2n * Rd[:, 1]
+        D[j_end][a_L2] = -sg * L2n * Rd[:, 1]
 
-    chain(upper, _RSHO, _RELB, _RWRI, 0, L_hum, L_uln, 26, 27, 1.0)
-    chain(upper, _LSHO, _LELB, _LWRI, 2, L_hum, L_uln, 26, 27, -1.0)
-    chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25, 1.0, 30)
-    chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25, -1.0, 31)
+    chain(upper, _RSHO, _RELB, _RWRI, 0, L_hum, L_uln, 26, 27, 1.0, _AX0 + 2)
+    chain(upper, _LSHO, _LELB, _LWRI, 2, L_hum, L_uln, 26, 27, -1.0, _AX0 + 3)
+    chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25, 1.0, _AX0)
+    chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25, -1.0, _AX0 + 1)
     return X, D

@@ -18,7 +18,7 @@ from gaitfit.core.rotations import tilt, torso_rotation
 from gaitfit.fitting import diagnostics as dg
 from gaitfit.fitting import reference as ref
 from gaitfit.model.camera import Camera, project
-from gaitfit.model.kinematics import live_columns, local_joints_and_jacobian
+from gaitfit.model.kinematics import NZ_LOCAL, live_columns, local_joints_and_jacobian
 from gaitfit.model.patterns import PATTERNS, pattern
 from gaitfit.model.walker import joints_from_angles, synthesize
 from gaitfit.results import result_json, warning_texts
@@ -49,7 +49,8 @@ def _random_local_z(seed):
                 [0.9, 0.7],
                 [0.77, 0.8, 0.59, 0.5],
                 [0.6, 0.06],
-                rng.normal(scale=0.2, size=2),
+                rng.normal(scale=0.2, size=2),  # femur axial
+                rng.normal(scale=0.3, size=2),  # humerus axial
                 rng.normal(scale=0.05, size=4),
             ]
         )
@@ -64,17 +65,22 @@ def _axis_rotation(axis, angle):
 
 def _model_joints(z):
     """gaitfit.model.walker's joints as a function of the local z vector (the autodiff
-    side, per-side segment lengths z[24:28] (1 +- z[32:36])); the femur axial angles z[30:32] turn the knee and ankle about the pelvis's
-    vertical through the hip joint (Rodrigues, written separately from the kinematics)."""
+    side, per-side segment lengths z[24:28] (1 +- z[34:38])); the femur axial angles
+    z[30:32] turn the knee and ankle about the pelvis's vertical through the hip joint,
+    the humerus axial angles z[32:34] the elbow and wrist about the shoulder girdle's
+    vertical through the shoulder (Rodrigues, written separately from the kinematics)."""
     args = (z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2))
-    X = joints_from_angles(*args, z[24:28] * (1 + z[32:36]), z[28:30])  # right lengths
-    Xl = joints_from_angles(*args, z[24:28] * (1 - z[32:36]), z[28:30])  # left lengths
+    X = joints_from_angles(*args, z[24:28] * (1 + z[34:38]), z[28:30])  # right lengths
+    Xl = joints_from_angles(*args, z[24:28] * (1 - z[34:38]), z[28:30])  # left lengths
     left = jnp.array([2, 4, 6, 8, 10, 12])
     X = X.at[left].set(Xl[left])
-    up = torso_rotation(z[3], z[4], z[5])[:, 1]
-    for hip, below, a in ((7, [9, 11], z[30]), (8, [10, 12], z[31])):
+    up_h = torso_rotation(z[3], z[4], z[5])[:, 1]
+    up_s = torso_rotation(z[0], z[1], z[2])[:, 1]
+    turns = [(7, [9, 11], up_h, z[30]), (8, [10, 12], up_h, z[31])]
+    turns += [(1, [3, 5], up_s, z[32]), (2, [4, 6], up_s, z[33])]
+    for root, below, up, a in turns:
         R = _axis_rotation(up, a)
-        X = X.at[jnp.array(below)].set(X[hip] + (X[jnp.array(below)] - X[hip]) @ R.T)
+        X = X.at[jnp.array(below)].set(X[root] + (X[jnp.array(below)] - X[root]) @ R.T)
     return X
 
 
@@ -100,7 +106,7 @@ def test_kinematics_of_a_joint_subset_are_the_rows_of_the_full_ones():
         Xs, Js = local_joints_and_jacobian(z, joints, cols)
         np.testing.assert_allclose(np.asarray(Xs), X[list(joints)], atol=1e-14)
         np.testing.assert_allclose(np.asarray(Js), J[list(joints)][..., list(cols)], atol=1e-12)
-        dead = [c for c in range(36) if c not in cols]
+        dead = [c for c in range(NZ_LOCAL) if c not in cols]
         assert not np.any(J[list(joints)][..., dead]), joints
     assert live_columns((1, 2, 7, 8)) == (0, 1, 2, 3, 4, 5, 22, 23)
 
@@ -115,6 +121,7 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
         theta["torso_q"] = rng.normal(size=(2, 4)) * 3.0
         theta["torso_h2"] = rng.normal(size=(6, 2)) * 2.0
         theta["axial"] = rng.normal(size=(2, 3)) * 5.0
+        theta["axial_arm"] = rng.normal(size=(2, 3)) * 8.0
         theta["seg_asym"] = rng.normal(size=4) * 0.03
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
@@ -128,8 +135,13 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
     J_ad = jax.jacfwd(lambda x: F.predict(unravel(x), jd))(flat)
     scale = float(jnp.abs(J_ad).max())
     np.testing.assert_allclose(J, J_ad, atol=1e-11 * scale)
-    # central differences on a few columns (an outside check on both)
-    for i in (0, flat.size // 3, flat.size // 2, flat.size - 1):
+    # central differences on a few columns (an outside check on both), the humerus
+    # axial rotation's among them (3D)
+    cols = [0, flat.size // 3, flat.size // 2, flat.size - 1]
+    if "axial_arm" in th:
+        o = sum(int(np.size(th[k])) for k in sorted(th) if k < "axial_arm")
+        cols += [o, o + 4]  # right const, left cos f
+    for i in cols:
         e = jnp.zeros_like(flat).at[i].set(1e-6)
         fd = (F.predict(unravel(flat + e), jd) - F.predict(unravel(flat - e), jd)) / 2e-6
         np.testing.assert_allclose(J[..., i], fd, atol=1e-6 * scale)
@@ -148,6 +160,7 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
         theta["torso_q"] = np.random.default_rng(2).normal(size=(2, 4)) * 3.0
         theta["torso_h2"] = np.random.default_rng(4).normal(size=(6, 2)) * 2.0
         theta["axial"] = np.random.default_rng(5).normal(size=(2, 3)) * 5.0
+        theta["axial_arm"] = np.random.default_rng(7).normal(size=(2, 3)) * 8.0
         theta["seg_asym"] = np.random.default_rng(6).normal(size=4) * 0.03
     else:
         uv = np.asarray(project(Camera(azimuth_deg=40.0), jnp.asarray(tr.positions)))
@@ -472,6 +485,44 @@ def test_start_follows_a_turning_tilted_torso_only_walk():
     theta, *_ = F.setup_3d(tr.with_positions(pos @ Rx.T), torso, p.period_s, None, F.FitOptions())
     d = (float(theta["phase"]) - 0.3 + 0.5) % 1.0 - 0.5
     assert abs(d) < 0.05, float(theta["phase"])
+
+
+def test_humerus_axial_rotation_is_recovered():
+    # a walker built from the model itself with the humeri (and the femurs) turned about
+    # their girdles' vertical (issue 13: Table 3's y = 0 the special case): the LM from
+    # the start (axial 0) recovers the humerus axial angles; without the leaf (the
+    # previous model) the arms are not fitted.  The priors are all but off: per frame an
+    # axial turn is exactly matched by the humerus's flexion/abduction and the forearm's
+    # abduction (elbow and wrist are points), so only the limbs' 3-harmonic Fourier
+    # series tell it apart (data-only stderr of the constant ~290 deg at 5 mm noise,
+    # 3 cycles): with the default weight its ridge prior decides it
+    p = pattern("1.10-4.00", torso_length=500.0)
+    tr = _observe3d(p, fps=30, cycles=3, noise_mm=0.0, seed=7)
+    opts = F.FitOptions(prior_weight=1e-6)
+    th0, data, *_ = F.setup_3d(tr, None, float(p.period_s), 1, opts)
+    truth = dict(th0)
+    truth["axial_arm"] = np.array([[12.0, 6.0, -4.0], [-8.0, -5.0, 7.0]])  # deg
+    truth["axial"] = np.array([[4.0, 3.0, 0.0], [-3.0, 0.0, 2.0]])
+    jd = F.to_jnp(data)
+    jd = dataclasses.replace(jd, obs=F.predict(F.to_jnp(truth), jd))
+    prior = F.make_prior(th0, opts.prior_weight, int(np.sum(data.w)) * 3)
+    args = (jnp.asarray(0.0), jnp.asarray(400), jnp.asarray(1e-12), jnp.asarray(1e-12))
+    th, _, ok, *_ = F.lm(F.to_jnp(th0), jd, prior, *args)
+    assert bool(ok == F.RESULTS.successful)
+    np.testing.assert_allclose(np.asarray(th["axial_arm"]), truth["axial_arm"], atol=0.05)
+    np.testing.assert_allclose(np.asarray(th["axial"]), truth["axial"], atol=0.05)
+    wrists = np.array([5, 6])
+
+    def wrist_rms(theta):
+        e = (np.asarray(F.predict(theta, jd)) - np.asarray(jd.obs))[:, wrists] / 500.0
+        return float(np.sqrt(np.mean(np.sum(e**2, -1))))
+
+    assert wrist_rms(th) < 1e-4  # torso units
+    th_old = {k: v for k, v in F.to_jnp(th0).items() if k != "axial_arm"}
+    prior_old = F.make_prior(th_old, opts.prior_weight, int(np.sum(data.w)) * 3)
+    th2, *_ = F.lm(th_old, jd, prior_old, *args)
+    # (the near-degeneracy: the previous model's arms are off by ~0.2 mm only)
+    assert wrist_rms(th2) > 1e3 * wrist_rms(th)
 
 
 def test_lane_refilled_batch_matches_single_fits():

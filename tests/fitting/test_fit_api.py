@@ -93,7 +93,7 @@ def test_named_z_layout_matches_frame_z():
     th = F.to_jnp(theta)
     Z = np.asarray(frame_z(th, F.to_jnp(data), 3))
     L = F.Z3
-    assert Z.shape[1] == L.SIZE == 46
+    assert Z.shape[1] == L.SIZE == 48
     np.testing.assert_allclose(Z[:, L.S], np.exp(theta["log_s"]), rtol=1e-14)
     np.testing.assert_allclose(Z[:, L.H], np.exp(theta["log_h"]), rtol=1e-14)
     np.testing.assert_allclose(Z[:, L.SCALE], np.exp(theta["log_L"]), rtol=1e-14)
@@ -108,7 +108,7 @@ def test_named_z_layout_matches_frame_z():
     t2 = tr.with_positions(np.asarray(tr.positions)[..., :2])
     theta2, data2, *_ = F.setup_2d(t2, None, None, F.FitOptions())
     Z2 = np.asarray(frame_z(F.to_jnp(theta2), F.to_jnp(data2), 2))
-    assert Z2.shape[1] == F.Z2.SIZE == 44
+    assert Z2.shape[1] == F.Z2.SIZE == 46
     np.testing.assert_allclose(Z2[:, F.Z2.AZIMUTH], 45.0)
     np.testing.assert_allclose(Z2[:, F.Z2.PATH], data2.B @ theta2["path"], rtol=1e-12)
 
