@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.trajectory import JOINTS, Trajectory
-from ..errors import GaitfitError
+from ..errors import GaitfitError, GaitfitWarning
 from ._asfamc import amc_positions, parse_amc, parse_asf
 from ._bvh import bvh_positions, parse_bvh
 from ._c3d import read_c3d_points, write_c3d
@@ -156,9 +156,43 @@ def _up(traj: Trajectory, up, declared: int | None, convention: int) -> tuple[in
         return convention, "convention"
 
 
+def drop_reference_pose(pos, times):
+    """Leave out a leading frame that is a reference pose, not motion: ``(pos, times,
+    dropped)``.
+
+    The CMU BVH conversions (cgspeed) start with a T-pose frame (every joint rotation
+    zero but a few fixed channels): in 07_01, 08_02, 16_58 and 39_10 the wrists sit
+    600-630 mm and the elbows 340-400 mm from frame 1, where frame-to-frame steps are
+    5-15 mm, and that one frame alone made 34 mm of the fitted wrists' rms.  A first
+    frame whose largest joint step to the second exceeds 10 times the median largest
+    step (and a tenth of the figure's height) is such a pose, in any format."""
+    if pos.shape[0] < 8:
+        return pos, times, 0
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN frames
+        step = np.nanmax(np.linalg.norm(np.diff(pos[:8], axis=0), axis=-1), axis=-1)
+        rest = step[1:]
+        rest = rest[np.isfinite(rest)]
+        height = np.nanmax(np.ptp(pos[1:8, :, :], axis=1))
+    if rest.size < 3 or not np.isfinite(step[0]) or not np.isfinite(height):
+        return pos, times, 0
+    if step[0] > 10.0 * np.median(rest) and step[0] > 0.1 * height:
+        return pos[1:], times[1:], 1
+    return pos, times, 0
+
+
 def _finish(pos, times, fps, units, fmt, up, declared, convention, sources):
     with np.errstate(invalid="ignore"):
         pos = np.where(np.all(np.isfinite(pos), axis=-1, keepdims=True), pos, np.nan)
+    pos, times, dropped = drop_reference_pose(pos, np.asarray(times, float))
+    if dropped:
+        warnings.warn(
+            f"frame 0 of this {fmt} file is a reference pose (joints jump to frame 1 far "
+            "beyond the motion's frame steps; a T-pose, as the CMU BVH conversions "
+            "start with): left out",
+            GaitfitWarning,
+            stacklevel=3,
+        )
     if not np.any(np.isfinite(pos)):
         raise GaitfitError(
             f"none of the canonical joints is ever seen in this {fmt} file; check the marker "

@@ -482,3 +482,33 @@ def test_c3d_without_markers_we_know(tmp_path):
         read_c3d(tmp_path / "f.c3d")
     back = read_c3d(tmp_path / "f.c3d", mapping={"head": "FOO", "r_hip": ["FOO", "BAR"]})
     np.testing.assert_allclose(back.joint("head"), 1.0)
+
+
+def test_leading_reference_pose_is_left_out():
+    """CMU's cgspeed BVH files start with a T-pose frame (the wrists ~0.6 m from frame 1):
+    it is dropped with a warning, in any format; a walk without one keeps every frame."""
+    import warnings as _w
+
+    from gaitfit.errors import GaitfitWarning
+    from gaitfit.io._mocap import drop_reference_pose
+
+    path = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
+    bvh = path / "cmu-mocap" / "16_58.bvh"
+    if bvh.is_file():
+        with _w.catch_warnings(record=True) as caught:
+            _w.simplefilter("always")
+            tr = read_trajectory(bvh)
+        assert tr.n_frames == 342  # 343 in the file
+        assert any(issubclass(c.category, GaitfitWarning) and "reference pose" in str(c.message)
+                   for c in caught)
+    rng = np.random.default_rng(0)
+    t = np.arange(50) / 60.0
+    walk = np.cumsum(rng.normal(scale=2.0, size=(50, 13, 3)), axis=0) + rng.normal(
+        scale=300.0, size=(1, 13, 3)
+    )
+    pos, times, n = drop_reference_pose(walk, t)
+    assert n == 0 and pos.shape[0] == 50
+    tpose = walk[:1].copy()
+    tpose[0, 5] += 600.0  # a wrist held out sideways
+    pos, times, n = drop_reference_pose(np.concatenate([tpose, walk]), np.r_[-1 / 60.0, t])
+    assert n == 1 and pos.shape[0] == 50 and times[0] == 0.0
