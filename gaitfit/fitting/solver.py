@@ -141,11 +141,7 @@ def lm_step(s: LMState, ne, rtol, atol) -> LMState:
     # lam diag(H): trusted only while the damping is small against the weak directions
     n_res = jnp.sum(s.r != 0)
     sigma2 = s.cost / jnp.maximum(n_res - x_new.shape[0], 1)
-    small_offset = (
-        ok
-        & (s.lam <= 1e-3)
-        & (step @ (s.H @ step) <= STAT_TOL**2 * sigma2)
-    )
+    small_offset = ok & (s.lam <= 1e-3) & (step @ (s.H @ step) <= STAT_TOL**2 * sigma2)
     done = (s.step > 0) & (small_step | small_gain | small_offset | (lam_new > 1e16))
     lam_new = jnp.where(s.step == 0, s.lam, lam_new)
 

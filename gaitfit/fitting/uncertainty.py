@@ -164,7 +164,9 @@ def derived(th, flat_size: int, lines=None) -> tuple[dict, np.ndarray]:
     if "tilt" in th and lines is not None:  # 3D: the lines' angles (issue 13, item 2)
         val, jac = line_amplitudes_and_grad(th, *lines)
         for i, key in enumerate((("s", 0), ("s", 1), ("h", 0), ("h", 1))):
-            grads = {(leaf, j): float(jac[leaf][i, j]) for leaf in jac for j in range(jac[leaf].shape[1])}
+            grads = {
+                (leaf, j): float(jac[leaf][i, j]) for leaf in jac for j in range(jac[leaf].shape[1])
+            }
             amp[key] = (float(val[i]), {k: v for k, v in grads.items() if v != 0.0})
     A, B = amp[("s", 1)][0], amp[("h", 1)][0]
     vals = {

@@ -499,8 +499,10 @@ def test_leading_reference_pose_is_left_out():
             _w.simplefilter("always")
             tr = read_trajectory(bvh)
         assert tr.n_frames == 342  # 343 in the file
-        assert any(issubclass(c.category, GaitfitWarning) and "reference pose" in str(c.message)
-                   for c in caught)
+        assert any(
+            issubclass(c.category, GaitfitWarning) and "reference pose" in str(c.message)
+            for c in caught
+        )
     rng = np.random.default_rng(0)
     t = np.arange(50) / 60.0
     walk = np.cumsum(rng.normal(scale=2.0, size=(50, 13, 3)), axis=0) + rng.normal(
