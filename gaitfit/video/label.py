@@ -22,7 +22,7 @@ from scipy.optimize import linear_sum_assignment
 from ..core.trajectory import JOINTS
 from ..errors import GaitfitError
 from .sides import LeftRight, decide_left_right, presence
-from .template import MIRROR, NPH, adapt_template, template2d, template3d
+from .template import KINDS, MIRROR, NPH, adapt_template, template2d, template3d
 
 __all__ = ["Labelling", "label", "label_tracks", "label_detections"]
 
@@ -64,12 +64,17 @@ def _masked_median(v, w):
     return np.where((k > 0)[..., None], med, 0.0)
 
 
+#: Where :func:`_pad` puts padding (torso units or px): farther than any cap from a dot.
+_FAR = 1e6
+
+
 def _pad(dets, frames, keep=None):
     """Detections of ``frames`` as a padded ``(F, n, 2)`` array and an ``(F, n)`` mask;
-    ``keep(t)``: optional per-frame boolean selection of the detections."""
+    ``keep(t)``: optional per-frame boolean selection of the detections.  Padding sits at
+    :data:`_FAR` (so it is never a nearest neighbour within a cap)."""
     sel = [dets[t] if keep is None else dets[t][keep(t)] for t in frames]
     n = max((len(d) for d in sel), default=0)
-    D = np.zeros((len(sel), max(n, 1), 2))
+    D = np.full((len(sel), max(n, 1), 2), _FAR)
     M = np.zeros((len(sel), max(n, 1)), bool)
     for i, d in enumerate(sel):
         D[i, : len(d)] = d
@@ -80,28 +85,27 @@ def _pad(dets, frames, keep=None):
 def _align(D, M, T, cap):
     """Chamfer cost of detections against templates, batched over frames.
 
-    ``D (F, n, 2)`` detections with mask ``M (F, n)``; ``T (F or 1, P, 13, 2)`` templates;
-    all in torso units.  Each template is translated (median alignment, then three
-    robust refinements).  Returns cost ``(F, P)`` and translation ``(F, P, 2)``.
+    ``D (F, n, 2)`` detections with mask ``M (F, n)`` (padding far away, as
+    :func:`_pad`); ``T (F or 1, P, 13, 2)`` templates; all in torso units.  Each template
+    is translated (median alignment, then three robust refinements: the median residual
+    of the detections within ``cap`` of their nearest joint).  Returns cost ``(F, P)``
+    (mean capped distance of the dots to their nearest joint plus that of the joints to
+    their nearest dot) and translation ``(F, P, 2)``.
     """
+    D = np.where(M[..., None], D, _FAR)
     shift = _masked_median(D, M)[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
-    Dx, Dy = D[:, None, None, :, 0], D[:, None, None, :, 1]
-    inval = ~M[:, None, None, :]
+    Dx, Dy = D[:, None, None, :, 0], D[:, None, None, :, 1]  # (F, 1, 1, n)
     cap2 = cap * cap
     for it in range(4):
-        Tt = T + shift[..., None, :]
+        Tt = T + shift[..., None, :]  # (F, P, 13, 2)
         dx = Dx - Tt[..., :, None, 0]  # (F, P, 13, n)
         dy = Dy - Tt[..., :, None, 1]
         d2 = dx * dx + dy * dy
-        d2[np.broadcast_to(inval, d2.shape)] = np.inf
         if it == 3:
             break
-        nn = np.argmin(d2, axis=-2)[..., None, :]  # nearest joint per detection
-        res = np.stack(
-            [np.take_along_axis(dx, nn, -2)[..., 0, :], np.take_along_axis(dy, nn, -2)[..., 0, :]],
-            axis=-1,
-        )  # (F, P, n, 2)
-        w = np.take_along_axis(d2, nn, -2)[..., 0, :] < cap2
+        nn = np.argmin(d2, axis=-2)[..., None]  # nearest joint per detection (F, P, n, 1)
+        res = D[:, None] - np.take_along_axis(Tt, nn, axis=-2)  # (F, P, n, 2)
+        w = np.take_along_axis(d2, nn.swapaxes(-1, -2), axis=-2)[..., 0, :] < cap2
         shift = shift + _masked_median(res, w)
     d = np.sqrt(np.minimum(d2, cap2))
     nv = np.maximum(M.sum(axis=1), 1)[:, None]
@@ -181,7 +185,9 @@ def label_tracks(dets, ids, *, fps=None, facing=None):
     return lab.labels, lab.confidence, lab.azimuth, 1.0 / lab.f
 
 
-def label(dets, ids, *, fps: float | None = None, facing: str | None = None) -> Labelling:
+def label(
+    dets, ids, *, fps: float | None = None, facing: str | None = None, templates=None
+) -> Labelling:
     """View, rhythm and tracklet labels (:class:`Labelling`), with the per-frame template
     model that :func:`label_detections` uses to label stray detections.
 
@@ -189,7 +195,10 @@ def label(dets, ids, *, fps: float | None = None, facing: str | None = None) -> 
     (default: runs of 30 frames).  ``facing``: ``"toward"`` (the walker approaches the camera side) or ``"away"``;
     given, it decides left/right in every oblique view; ``None``: occlusion decides
     when its asymmetry is significant, else the prior ``"toward"`` (as in the thesis's
-    45 deg display) -- :func:`decide_left_right`.
+    45 deg display) -- :func:`decide_left_right`.  ``templates``: the ``(360, 13, 3)``
+    walkers tried (:func:`gaitfit.video.template.template3d`), the first the default
+    kept unless another fits clearly better (:func:`_fit_proportions`); default the
+    thesis's walker and the mean real walk (:data:`gaitfit.video.template.KINDS`).
     """
     if facing not in (None, "toward", "away"):
         raise GaitfitError(f"facing must be 'toward' or 'away', got {facing!r}")
@@ -206,7 +215,10 @@ def label(dets, ids, *, fps: float | None = None, facing: str | None = None) -> 
     if not ext:
         raise GaitfitError("no frame has 5 or more persistent dots; is this a point-light walker?")
     ext = float(np.median(ext))
-    t3 = template3d()
+    bases = tuple(template3d(k) for k in KINDS) if templates is None else tuple(templates)
+    if not bases or any(np.shape(b) != (NPH, 13, 3) for b in bases):
+        raise GaitfitError(f"templates must be ({NPH}, 13, 3) arrays (template3d)")
+    t3 = bases[0]
     scale = ext / _extent(t3)
     # view: 24 frames spread over the video, persistent dots only
     sample = np.unique(np.linspace(0, n_frames - 1, min(n_frames, 24)).astype(int))
@@ -214,10 +226,11 @@ def label(dets, ids, *, fps: float | None = None, facing: str | None = None) -> 
     good = M.sum(axis=1) >= 4
     if not good.any():
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
-    az = _fit_view(D[good] / scale, M[good])
-    # body proportions (head, arms, legs) of this walker, then the view again
-    t3 = _fit_proportions(D[good], M[good], az, ext)
-    if t3 is not template3d():
+    az = _fit_view(D[good] / scale, M[good], t3)
+    # the walker (thesis or real) and its body proportions (head, arms, legs), then the
+    # view again
+    t3 = _fit_proportions(D[good], M[good], az, ext, bases)
+    if t3 is not bases[0]:
         scale = ext / _extent(t3)
         az = _fit_view(D[good] / scale, M[good], t3)
     # rhythm: all frames of a short video, else 5 runs of consecutive frames (30, or a
@@ -278,32 +291,49 @@ _PROPORTIONS = {
 }
 
 
-def _fit_proportions(D, M, az, ext, *, gain=0.03):
-    """Template with the head, arm and leg proportions that best fit the sample frames
-    ``D`` (px), ``M`` at azimuth ``az`` (coordinate descent, two rounds, the chamfer cost
-    of :func:`_align` in px at 36 phases); the default template unless the cost falls
-    by more than ``gain`` (so a Table 3 walker keeps the exact template)."""
-    base = template3d()
+def _fit_proportions(D, M, az, ext, bases, *, gain=0.03):
+    """The walker of ``bases`` (``(360, 13, 3)`` templates) with the head, arm and leg
+    proportions that best fit the sample frames ``D`` (px), ``M`` at azimuth ``az``.
 
-    def cost(k):
-        t3 = adapt_template(base, **k)
-        s = ext / _extent(t3)
-        c, _ = _align(D / s, M, template2d(az, t3)[None, ::10], 0.3)
+    Per base, coordinate descent (two rounds) on the chamfer cost of :func:`_align` in
+    px; each frame is scored at its base's best phase (36-phase search) and 10 deg
+    either side.  ``bases[0]`` itself is returned unless the cost falls by more than
+    ``gain`` (so a Table 3 walker keeps the exact thesis template).
+    """
+
+    def cost(t3, k, ks):
+        t = adapt_template(t3, **k)
+        s = ext / _extent(t)
+        T2 = template2d(az, t)
+        c, _ = _align(D / s, M, T2[ks], 0.3)
         return float(c.min(axis=1).sum() * s)
 
-    k = {"legs": 1.0, "arms": 1.0, "head": 1.0}
-    c0 = best = cost(k)
-    for _ in range(2):
-        for name, grid in _PROPORTIONS.items():
-            for v in grid:
-                if v == k[name]:
-                    continue
-                c = cost({**k, name: v})
-                if c < best:
-                    best, k = c, {**k, name: v}
-    if best < (1.0 - gain) * c0:
-        return adapt_template(base, **k)
-    return base
+    c0 = None
+    best = (np.inf, None)
+    one = {"legs": 1.0, "arms": 1.0, "head": 1.0}
+    for b in bases:
+        s = ext / _extent(b)
+        c, _ = _align(D / s, M, template2d(az, b)[None, ::10], 0.3)
+        kb = 10 * np.argmin(c, axis=1)
+        ks = (kb[:, None] + np.array([-10, 0, 10])) % NPH  # (F, 3) phases per frame
+        k = dict(one)
+        cb = cost(b, k, ks)
+        if c0 is None:
+            c0 = cb
+        for _ in range(2):
+            for name, grid in _PROPORTIONS.items():
+                for v in grid:
+                    if v == k[name]:
+                        continue
+                    c = cost(b, {**k, name: v}, ks)
+                    if c < cb:
+                        cb, k = c, {**k, name: v}
+        if cb < best[0]:
+            best = (cb, (b, k))
+    if best[0] < (1.0 - gain) * c0:
+        b, k = best[1]
+        return adapt_template(b, **k)
+    return bases[0]
 
 
 def _vote(dets, ids, nid, scale, az, phi0, f, t3=None):
