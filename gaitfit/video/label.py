@@ -134,9 +134,10 @@ def _fit_view(D, M, t3=None):
     return float(fine[np.argmin(score(fine, D, M, 10))] % 360.0)
 
 
-def _fit_rhythm(D, M, tt, az, t3=None):
+def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
     """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
-    ``phi_t = phi0 + f t`` (cycles, f in cycles per frame); returns ``phi0, f`` and the
+    ``phi_t = phi0 + f t`` (cycles, f in cycles per frame, the period within
+    ``period_range`` frames and at most 4 times the video); returns ``phi0, f`` and the
     template cost of that rhythm on a subsample of the frames."""
     T = template2d(az, t3)[None, ::10]  # 36 phases
     cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
@@ -147,7 +148,9 @@ def _fit_rhythm(D, M, tt, az, t3=None):
     tt = np.asarray(tt, float)
     n_frames = tt.max() + 1
     # doubled angle: robust to the left/right (half-cycle) ambiguity of a side view
-    periods = np.exp(np.linspace(np.log(8.0), np.log(max(16.0, 4.0 * n_frames)), 3000))
+    lo = max(8.0, period_range[0])
+    hi = max(2.0 * lo, min(4.0 * n_frames, period_range[1]))
+    periods = np.exp(np.linspace(np.log(lo), np.log(hi), 3000))
     f = 1.0 / periods
     zph = wt * np.exp(4j * np.pi * ph)
     z = zph @ np.exp(-4j * np.pi * np.outer(tt, f))
@@ -163,7 +166,7 @@ def _fit_rhythm(D, M, tt, az, t3=None):
     sub = np.arange(0, len(tt), max(1, len(tt) // 40))
     best = None
     for fc in (fbest, 2.0 * fbest, 0.5 * fbest):
-        if fc > 1.0 / 8.0:
+        if not lo <= 1.0 / fc <= hi:
             continue
         ph0 = np.angle(zph @ np.exp(-4j * np.pi * tt * fc)) / (4 * np.pi)
         for off in (0.0, 0.5):
@@ -234,23 +237,28 @@ def label(
         scale = ext / _extent(t3)
         az = _fit_view(D[good] / scale, M[good], t3)
     # rhythm: all frames of a short video, else 5 runs of consecutive frames (30, or a
-    # second at ``fps``) spread over it (dense runs: no aliasing in the period search)
+    # second at ``fps``) spread over it (dense runs: no aliasing in the period search),
+    # every ``stride``-th frame (about 30 a second); at a known ``fps`` the gait cycle
+    # lasts 0.5-3 s (human walking: about 1 s; the thesis's walker 35 / 30 s)
     run = 30 if fps is None else max(30, int(round(fps)))  # frames: about a second
+    stride = 1 if fps is None else max(1, int(round(fps / 30.0)))
     if n_frames <= 5 * run:
-        tt = np.arange(n_frames)
+        tt = np.arange(0, n_frames, stride)
     else:
         starts = np.linspace(0, n_frames - run, 5).astype(int)
-        tt = np.unique((starts[:, None] + np.arange(run)).ravel())
+        tt = np.unique((starts[:, None] + np.arange(0, run, stride)).ravel())
+    prange = (8.0, np.inf) if fps is None else (max(8.0, 0.5 * fps), 3.0 * fps)
     D, M = _pad(dets, tt, lambda t: lengths[ids[t]] >= 3)
     good = M.sum(axis=1) >= 4
     if good.sum() < 3:
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
-    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3)
+    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3, prange)
     # a walker centred in the image looks alike from the front and the back quarter
-    # (az, 180 - az) in any one frame; only the rhythm (phase moving forward) differs
+    # (az, 180 - az) in any one frame; only the rhythm (phase moving forward) differs:
+    # the cheaper rhythm wins
     back = (180.0 - az) % 360.0
-    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3)
-    if c2 < 0.9 * cost:
+    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3, prange)
+    if c2 < cost:
         az, phi0, f = back, p2, f2
     votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
     labels, conf = _assign(votes, lengths, ids, n_frames)

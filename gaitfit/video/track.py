@@ -9,8 +9,8 @@ decoded; only the per-frame detections, a few numbers per dot, are kept):
 1. :mod:`gaitfit.video.frames`: decoding (and the progress bar).
 2. :func:`gaitfit.video.detect.detect`: sub-pixel dot centres (Cramer-Rao efficient).
 3. :class:`gaitfit.video.link.Linker`: tracklets, frame to frame.
-4. :func:`gaitfit.video.label.label`: view, rhythm and joint labels from the template of
-   the thesis's walker; :func:`gaitfit.video.label.label_detections`: per-detection
+4. :func:`gaitfit.video.label.label`: view, rhythm and joint labels from the templates
+   of the thesis's walker and of real walks; :func:`gaitfit.video.label.label_detections`: per-detection
    labels, strays included.
 """
 
@@ -79,7 +79,13 @@ class TrackResult(NamedTuple):
 
 
 def track_frames(
-    frames: Iterable, fps: float, *, progress=None, sigma=None, facing: str | None = None
+    frames: Iterable,
+    fps: float,
+    *,
+    progress=None,
+    sigma=None,
+    facing: str | None = None,
+    templates=None,
 ) -> TrackResult:
     """Track an iterable of frames (2D arrays) at ``fps`` Hz; frames are consumed one by
     one and not kept.  Returns a :class:`TrackResult` (image coordinates, px, y down).
@@ -87,6 +93,8 @@ def track_frames(
     ``sigma``: dot sd in px (default: measured on the first frame with 3 or more dots).
     ``facing``: ``"toward"``/``"away"`` the camera, or ``None`` (occlusion if
     significant, else toward; :func:`gaitfit.video.label.decide_left_right`).
+    ``templates``: the walkers the labeller tries (:func:`gaitfit.video.label.label`;
+    default the thesis's and the mean real walk).
     ``progress`` is accepted for symmetry with :func:`track_video_result` (which draws
     the bar); frames passed here are not wrapped.
     """
@@ -120,7 +128,7 @@ def track_frames(
         )
     if facing not in (None, "toward", "away"):
         raise GaitfitError(f"facing must be 'toward' or 'away', got {facing!r}")
-    lab = label(dets, ids, fps=float(fps), facing=facing)
+    lab = label(dets, ids, fps=float(fps), facing=facing, templates=templates)
     per_det = label_detections(dets, ids, alts, lab)
     pos = np.full((n, 13, 2), np.nan)
     for t in range(n):

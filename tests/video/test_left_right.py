@@ -101,22 +101,18 @@ def test_occlusion_asymmetry_test():
     assert p > ALPHA
 
 
-_REPAIRED_TEMPLATE = pytest.mark.xfail(
-    strict=True,
-    reason="issue 14 (open): with the template rebuilt from the repaired Table 3 walker "
-    "(issue 15), CMU 16_58 at 60 deg, 30 fps is labelled 0.887 right (0.029 mirrored); the "
-    "printed-Table-3 template gave >= 0.98 here but fails the repaired synthetic walkers",
-)
-
-
 @pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
 @pytest.mark.parametrize(
-    "az,every", [(30, 4), (45, 4), pytest.param(60, 4, marks=_REPAIRED_TEMPLATE), (45, 1)]
+    "az,every", [(30, 4), (45, 4), (60, 4), (45, 1)]
 )
 def test_real_cmu_walk_labelled(az, every):
     """CMU 16_58 (BVH, metres, 120 Hz; every 4th frame: a 30 fps video): every joint,
     left/right included, right in >= 98 % of (frame, joint) and the legs not NaN while
-    their dots are in the image (>= 97 % of frames)."""
+    their dots are in the image (>= 97 % of frames).
+
+    Labelled with the shipped templates, whose real walk *contains* 16_58 (so this is
+    not an out-of-sample check; :func:`test_real_walk_labelled_leave_one_out` is).  At
+    60 deg, 30 fps it was 0.887 right until the rhythm search kept to 0.5-3 s cycles."""
     raw = gio.read_trajectory(CMU / "16_58.bvh")
     tr = Trajectory.from_array(
         np.asarray(raw.canonical().positions)[::every], fps=raw.fps / every, units=raw.units
@@ -129,3 +125,39 @@ def test_real_cmu_walk_labelled(az, every):
     # walker (issue 15); 98-100 % in the other cases
     assert np.isfinite(P[:, LEGS, 0]).mean() >= 0.97
     assert np.isfinite(P[:, LEGS, 0]).any(axis=0).all()
+
+
+def _template_script():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "scripts" / "make_track_template.py"
+    spec = importlib.util.spec_from_file_location("_make_track_template", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
+@pytest.mark.parametrize("name,az,occlusion", [("35_01.amc", 60, "none"), ("02_01.c3d", 30, "depth")])
+def test_real_walk_labelled_leave_one_out(name, az, occlusion):
+    """A walk labelled with a real template built *without* it (leave-one-out: the
+    other five CMU walks), 30 fps, noise 3: >= 98 % right, legs not NaN while seen.
+    35_01 (the right wrist passes 4-22 px from the right hip) was 0.846 right at 60 deg
+    with the thesis template alone."""
+    from gaitfit.video.template import from_coefficients, template3d
+
+    mt = _template_script()
+    real = from_coefficients(mt.real_coefficients([w for w in mt.WALKS if w != name], data=CMU))
+    raw = gio.read_trajectory(CMU / name)
+    tr = Trajectory.from_array(
+        np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
+    )
+    cam = Camera(azimuth_deg=az, image_size=(640, 480))
+    truth = render_truth(tr, cam, occlusion=occlusion)
+    frames = render_frames(tr, cam, truth=truth, noise_sd=3.0, seed=1)
+    res = track_frames(frames, tr.fps, templates=(template3d("thesis"), real))
+    right, mirrored = _right(res, truth)
+    assert right >= 0.98 and mirrored < 0.01, (right, mirrored)
+    P = np.asarray(res.trajectory.positions)
+    seen = truth.visible[:, LEGS]
+    assert (np.isfinite(P[:, LEGS, 0]) | ~seen).mean() >= 0.97
