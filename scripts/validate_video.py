@@ -10,8 +10,18 @@ deg (``gaitfit.video.render.render_video``; no and depth occlusion, noise 0 and 
 tracked, fitted in 2D (view unknown and ``--azimuth`` given), compared with the
 model-free 3D estimate :func:`gaitfit.direct.direct_indices` of the same recording.
 
+``labels``: the tracker's labels of the natural CMU walks (``WALKS`` of
+``scripts/make_track_template.py``) rendered at 30/45/60 deg, 120 Hz and every 4th
+frame (30 fps), noise 3, without and with depth occlusion, scored against the render
+truth (share of (frame, joint) right: a seen joint within 1 px of its dot, a hidden one
+NaN; mirrored: on the other side's dot; legs NaN while their dot is drawn).
+``--templates loo`` (default) labels walk k with the real template built without walk
+k (leave-one-out), ``shipped`` with the package's templates (which contain walk k),
+``thesis`` with the thesis walker alone.
+
     PYTHONPATH=$PWD python scripts/validate_video.py joints [--patterns 1.10-4.00 ...]
     PYTHONPATH=$PWD python scripts/validate_video.py video FILE.c3d [...]
+    PYTHONPATH=$PWD python scripts/validate_video.py labels [--templates loo|shipped|thesis]
 
 Prints a Markdown table (``docs/video_validation.md`` holds the results).
 """
@@ -149,6 +159,76 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
     return rows
 
 
+def _template_script():
+    import importlib.util
+
+    path = Path(__file__).resolve().parent / "make_track_template.py"
+    spec = importlib.util.spec_from_file_location("_make_track_template", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def label_accuracy(traj3d, az, occlusion, noise, templates=None, tol=1.0):
+    """``(right, mirrored, legs NaN while seen, fitted azimuth, left/right method)`` of
+    :func:`gaitfit.video.track.track_frames` on a rendered 3D walker (see ``labels``)."""
+    from gaitfit.core.trajectory import JOINT_INDEX
+    from gaitfit.video.render import render_frames, render_truth
+    from gaitfit.video.template import MIRROR
+    from gaitfit.video.track import track_frames
+
+    cam = Camera(azimuth_deg=az, image_size=(640, 480))
+    truth = render_truth(traj3d, cam, occlusion=occlusion)
+    frames = render_frames(traj3d, cam, truth=truth, noise_sd=noise, seed=1)
+    res = track_frames(frames, traj3d.fps, templates=templates)
+    P, G, V = np.asarray(res.trajectory.positions), truth.positions, truth.visible
+    have = np.isfinite(P[..., 0])
+    good = have & (np.linalg.norm(P - G, axis=-1) < tol)
+    mir = have & (np.linalg.norm(P - G[:, MIRROR], axis=-1) < tol) & (MIRROR != np.arange(13))
+    legs = [JOINT_INDEX[j] for j in ("r_knee", "l_knee", "r_ankle", "l_ankle")]
+    return (
+        float(np.where(V, good, ~have).mean()),
+        float(mir.mean()),
+        float((V[:, legs] & ~have[:, legs]).mean()),
+        float(res.azimuth_deg),
+        res.lr_method,
+    )
+
+
+def validate_labels(mode, azimuths, occlusions, noise, data=None):
+    from gaitfit import io as gio
+    from gaitfit.video.template import from_coefficients, template3d
+
+    mt = _template_script()
+    data = mt.data_dir() if data is None else Path(data)
+    rows = []
+    for name in mt.WALKS:
+        if mode == "loo":
+            rest = [w for w in mt.WALKS if w != name]
+            real = from_coefficients(mt.real_coefficients(rest, data=data))
+            templates = (template3d("thesis"), real)
+        else:
+            templates = (template3d("thesis"),) if mode == "thesis" else None
+        raw = gio.read_trajectory(data / name)
+        for every in (1, 4):
+            tr = Trajectory.from_array(
+                np.asarray(raw.canonical().positions)[::every], fps=raw.fps / every,
+                units=raw.units,
+            )
+            for occ in occlusions:
+                for az in azimuths:
+                    r, m, nan, fa, how = label_accuracy(tr, az, occ, noise, templates)
+                    rows.append((name, f"{tr.fps:g}", occ, az, r, m, nan, fa, how))
+                    print(
+                        f"| {name} | {tr.fps:g} | {occ} | {az:g} | {r:.4f} | {m:.4f} "
+                        f"| {nan:.4f} | {fa:.1f} | {how} |",
+                        flush=True,
+                    )
+    ok = sum(r[4] >= 0.98 for r in rows)
+    print(f"\n{ok} of {len(rows)} views >= 98 % right ({mode} templates)")
+    return rows
+
+
 def main(argv=None):
     runtime.configure()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -165,8 +245,18 @@ def main(argv=None):
     v.add_argument("--noise", nargs="+", type=float, default=[0.0, 3.0])
     v.add_argument("--occlusion", nargs="+", default=["none", "depth"])
     v.add_argument("--known", nargs="+", default=["fitted", "given"])
+    lb = sub.add_parser("labels")
+    lb.add_argument("--templates", choices=["loo", "shipped", "thesis"], default="loo")
+    lb.add_argument("--azimuths", nargs="+", type=float, default=[30, 45, 60])
+    lb.add_argument("--occlusion", nargs="+", default=["none", "depth"])
+    lb.add_argument("--noise", type=float, default=3.0)
+    lb.add_argument("--data", type=Path, default=None, help="folder of the CMU walks")
     a = ap.parse_args(argv)
-    if a.mode == "joints":
+    if a.mode == "labels":
+        print("| walk | fps | occlusion | azimuth | right | mirrored | legs NaN | fitted az | l/r |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        validate_labels(a.templates, a.azimuths, a.occlusion, a.noise, a.data)
+    elif a.mode == "joints":
         print("| pattern | azimuth | torsion ratio | Cm | fitted azimuth | time, view |")
         print("|---|---|---|---|---|---|")
         sweep_joints(a.patterns, a.azimuths, a.noise, a.cycles, a.known)
