@@ -1,9 +1,10 @@
 """Labelling: which tracklet is which joint.
 
-Image coordinates ``[x, y]`` (px, x right, y down).  A projected template of the
-thesis's walker (:mod:`gaitfit.video.template`, default Table 3 motion) is fitted over
-azimuth, body proportions (head, arm and leg lengths: real walkers are not Table 3's),
-gait phase (constant rhythm), scale and per-frame translation.  Each frame's dots are
+Image coordinates ``[x, y]`` (px, x right, y down).  A projected template
+(:mod:`gaitfit.video.template`: the thesis's Table 3 walker, or the mean real CMU walk
+where it fits clearly better) is fitted over azimuth, body proportions (head, arm and
+leg lengths: real walkers are not Table 3's), gait phase (constant rhythm; at a known
+frame rate a cycle of 0.5-3 s), scale and per-frame translation.  Each frame's dots are
 assigned to template joints and each tracklet takes the label most of its frames vote
 for; tracklets sharing a label never overlap in time (gap closing across occlusions).
 Tracklets the vote left out go to joints left empty in their frames (nearest within
