@@ -10,7 +10,8 @@ deg (every 4th frame of 120 Hz: 86 frames).  The process is pinned to one core
 apart), then ``--repeat`` warm runs of each stage: decode alone
 (``gaitfit.video.frames.read_frames``), track (``track_video_result``: decode, detect,
 link, label), fit (``fit_input``'s fit of the tracked trajectory with the tracker's
-azimuth hint) and the whole ``analyze_path``; medians, in seconds per 100 frames.
+azimuth hint) and the whole ``analyze_path``; medians, in seconds per 100 frames, wall
+and CPU time of this process (the CPU time is less sensitive to a shared machine).
 
 Run:  python benchmarks/end_to_end.py [--repeat 3] [--json]
 """
@@ -63,12 +64,16 @@ def _videos(tmp: Path):
     return vids
 
 
-def _median_time(fn, repeat):
-    ts = []
+def _median_time(fn, repeat, cpu=None):
+    """Median wall seconds of ``repeat`` calls (and their CPU seconds into ``cpu``)."""
+    ts, cs = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         ts.append(time.perf_counter() - t0)
+        cs.append(time.process_time() - c0)
+    if cpu is not None:
+        cpu.append(float(np.median(cs)))
     return float(np.median(ts)), out
 
 
@@ -86,13 +91,14 @@ def bench(repeat: int) -> dict:
             t0 = time.perf_counter()
             analyze_path(vid)
             first = time.perf_counter() - t0
-            t_dec, _ = _median_time(lambda vid=vid: sum(1 for _ in read_frames(vid)), repeat)
-            t_trk, tres = _median_time(lambda vid=vid: track_video_result(vid), repeat)
+            cpu = []
+            t_dec, _ = _median_time(lambda vid=vid: sum(1 for _ in read_frames(vid)), repeat, cpu)
+            t_trk, tres = _median_time(lambda vid=vid: track_video_result(vid), repeat, cpu)
             hint = float(tres.azimuth_deg)
             t_fit, _ = _median_time(
-                lambda tres=tres, hint=hint: fit(tres.trajectory, azimuth_hint=hint), repeat
+                lambda tres=tres, hint=hint: fit(tres.trajectory, azimuth_hint=hint), repeat, cpu
             )
-            t_all, r = _median_time(lambda vid=vid: analyze_path(vid), repeat)
+            t_all, r = _median_time(lambda vid=vid: analyze_path(vid), repeat, cpu)
             per = 100.0 / n
             res[name] = dict(
                 frames=n,
@@ -103,6 +109,13 @@ def bench(repeat: int) -> dict:
                 fit_s_per_100=t_fit * per,
                 end_to_end_s_per_100=t_all * per,
                 track_frames_per_s=n / t_trk,
+                cpu_s_per_100=dict(
+                    zip(
+                        ("decode", "track", "fit", "end_to_end"),
+                        np.multiply(cpu, per).tolist(),
+                        strict=True,
+                    )
+                ),
                 converged=bool(r["fit"]["converged"]),
             )
     return res
@@ -130,6 +143,11 @@ def main(argv=None):
                 f"{name:28s} {r['frames']:6d} {r['decode_s_per_100']:7.3f} "
                 f"{r['track_s_per_100']:7.3f} {r['fit_s_per_100']:7.3f} "
                 f"{r['end_to_end_s_per_100']:7.3f} {r['compile_s']:9.1f}"
+            )
+            c = r["cpu_s_per_100"]
+            print(
+                f"{'  (CPU time of this process)':28s} {'':6s} {c['decode']:7.3f} "
+                f"{c['track']:7.3f} {c['fit']:7.3f} {c['end_to_end']:7.3f}"
             )
         print("(track includes decode; total = analyze_path: decode + track + fit; target <= 1)")
     print(json.dumps(summary))

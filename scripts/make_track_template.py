@@ -138,7 +138,11 @@ def main(argv=None) -> int:
         return 0 if same else 1
     a.out.parent.mkdir(parents=True, exist_ok=True)
     np.savez(
-        a.out, coef=coef, real=real, nharm=np.int64(NHARM), walks=np.array(WALKS),
+        a.out,
+        coef=coef,
+        real=real,
+        nharm=np.int64(NHARM),
+        walks=np.array(WALKS),
         source=np.array(SOURCE),
     )
     print(f"wrote {a.out}")

@@ -212,7 +212,8 @@ def validate_labels(mode, azimuths, occlusions, noise, data=None):
         raw = gio.read_trajectory(data / name)
         for every in (1, 4):
             tr = Trajectory.from_array(
-                np.asarray(raw.canonical().positions)[::every], fps=raw.fps / every,
+                np.asarray(raw.canonical().positions)[::every],
+                fps=raw.fps / every,
                 units=raw.units,
             )
             for occ in occlusions:
@@ -253,7 +254,9 @@ def main(argv=None):
     lb.add_argument("--data", type=Path, default=None, help="folder of the CMU walks")
     a = ap.parse_args(argv)
     if a.mode == "labels":
-        print("| walk | fps | occlusion | azimuth | right | mirrored | legs NaN | fitted az | l/r |")
+        print(
+            "| walk | fps | occlusion | azimuth | right | mirrored | legs NaN | fitted az | l/r |"
+        )
         print("|---|---|---|---|---|---|---|---|---|")
         validate_labels(a.templates, a.azimuths, a.occlusion, a.noise, a.data)
     elif a.mode == "joints":

@@ -102,9 +102,7 @@ def test_occlusion_asymmetry_test():
 
 
 @pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
-@pytest.mark.parametrize(
-    "az,every", [(30, 4), (45, 4), (60, 4), (45, 1)]
-)
+@pytest.mark.parametrize("az,every", [(30, 4), (45, 4), (60, 4), (45, 1)])
 def test_real_cmu_walk_labelled(az, every):
     """CMU 16_58 (BVH, metres, 120 Hz; every 4th frame: a 30 fps video): every joint,
     left/right included, right in >= 98 % of (frame, joint) and the legs not NaN while
@@ -138,7 +136,9 @@ def _template_script():
 
 
 @pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
-@pytest.mark.parametrize("name,az,occlusion", [("35_01.amc", 60, "none"), ("02_01.c3d", 30, "depth")])
+@pytest.mark.parametrize(
+    "name,az,occlusion", [("35_01.amc", 60, "none"), ("02_01.c3d", 30, "depth")]
+)
 def test_real_walk_labelled_leave_one_out(name, az, occlusion):
     """A walk labelled with a real template built *without* it (leave-one-out: the
     other five CMU walks), 30 fps, noise 3: >= 98 % right, legs not NaN while seen.
