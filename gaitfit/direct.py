@@ -136,9 +136,13 @@ def _torso_length(p) -> float:
     return float(span) / 4.0
 
 
-def _legendre(t, t0, t1, deg):
+def _legendre(t, t0, t1, deg, *, derivative=True):
+    """Legendre basis of degree ``deg`` on ``[t0, t1]`` and its time derivative (``None``
+    unless ``derivative``)."""
     x = 2.0 * (t - t0) / max(t1 - t0, 1e-12) - 1.0
     V = np.polynomial.legendre.legvander(x, deg)
+    if not derivative:
+        return V, None
     dV = np.zeros_like(V)
     for k in range(1, deg + 1):
         c = np.zeros(deg + 1)
@@ -248,28 +252,11 @@ def direct_series(data, *, times=None, period_s: float | None = None, up=None) -
 
 def _period_cost(t, y, T, w, n_harm=4):
     """Weighted residual sum of squares of a cubic trend + ``n_harm`` harmonics of 1/T."""
-    V, _ = _legendre(t, t.min(), t.max(), 3)
+    V, _ = _legendre(t, t.min(), t.max(), 3, derivative=False)
     A = np.concatenate([V, _harmonics(t, 2 * np.pi / T, range(1, n_harm + 1))], -1)
     sw = np.sqrt(w)
     coef, *_ = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)
     return float(np.sum(w * (A @ coef - y) ** 2))
-
-
-def _period_step(t, y, T, w, rel=0.004):
-    """The minimum of the weighted period cost near ``T``, by one parabola through
-    ``T (1 - rel), T, T (1 + rel)`` (a bootstrap resample's period); NaN when the
-    parabola opens downwards or the step leaves ``T (1 +/- 5 rel)``."""
-    ok = np.isfinite(y) & (w > 0)
-    t, y, w = t[ok], y[ok], w[ok]
-    if t.size < 20:
-        return float("nan")
-    h = rel * T
-    cm, c0, cp = (_period_cost(t, y, T + k * h, w) for k in (-1, 0, 1))
-    den = cm - 2 * c0 + cp
-    if not den > 0:
-        return float("nan")
-    step = 0.5 * h * (cm - cp) / den
-    return float(T + step) if abs(step) <= 5 * h else float("nan")
 
 
 def refine_period(times, signal, period_s: float, *, n_harm: int = 4) -> float:
@@ -312,7 +299,7 @@ def refine_period(times, signal, period_s: float, *, n_harm: int = 4) -> float:
 
 
 def _design(t, omega, trend_deg):
-    V, _ = _legendre(t, t.min(), t.max(), trend_deg)
+    V, _ = _legendre(t, t.min(), t.max(), trend_deg, derivative=False)
     return np.concatenate([V, _harmonics(t, omega, (1, 2))], -1)
 
 
@@ -401,6 +388,100 @@ def _estimates(ser, times, period_s, trend_deg, widths, w):
     return est
 
 
+def _wlstsq_many(A, Y, W):
+    """Weighted least squares ``Y ~ A`` for every row of frame weights ``W`` (B, T) at
+    once (frames of weight 0 drop out): coefficients (B, k, m) and weighted residual sums
+    of squares (B, m).  ``A``: (T, k), or (B, T, k) for one design per row; ``Y``: (T, m).
+    By the normal equations (the designs here are well conditioned: Legendre and
+    harmonic columns), with the SVD solution of ``numpy.linalg.lstsq`` where they are
+    singular; a loop of ``lstsq`` over the rows agrees to ~1e-13 relative."""
+    A3 = A if A.ndim == 3 else A[None]
+    AWt = np.swapaxes(A3 * W[..., None], 1, 2)  # (B, k, T)
+    try:
+        coef = np.linalg.solve(AWt @ A3, AWt @ Y)
+        ok = bool(np.isfinite(coef).all())
+    except np.linalg.LinAlgError:
+        ok = False
+    if not ok:  # rank-deficient resample: the minimum-norm solution, as lstsq
+        sw = np.sqrt(W)[..., None]
+        U, sv, Vt = np.linalg.svd(sw * A3, full_matrices=False)
+        m = np.count_nonzero(W > 0, axis=1)
+        cut = np.finfo(float).eps * np.maximum(m, A3.shape[-1])[:, None] * sv[:, :1]
+        inv = np.divide(1.0, sv, out=np.zeros_like(sv), where=sv > cut)
+        coef = np.swapaxes(Vt, 1, 2) @ (inv[..., None] * (np.swapaxes(U, 1, 2) @ (sw * Y)))
+    rss = np.einsum("bt,btm->bm", W, (A3 @ coef - Y) ** 2)
+    return coef, rss
+
+
+def _boot_estimates(ser, times, period_s, trend_deg, widths, W) -> dict:
+    """:func:`_estimates` for all rows of frame weights ``W`` (B, T) at once: arrays
+    (B,), NaN in every key of a resample with too few valid frames for a regression
+    (where :func:`harmonic_amplitude` raises)."""
+    A = _design(times, 2 * np.pi / period_s, trend_deg)
+    k = trend_deg + 1
+    bad = np.zeros(W.shape[0], bool)
+    series = {f"{part}_{ax}": ser[part][:, i] for part in ("shoulder", "hip")
+              for i, ax in ((0, "x"), (1, "y"))}  # fmt: skip
+    groups: dict[bytes, list[str]] = {}
+    for name, y in series.items():  # series seen on the same frames share one solve
+        groups.setdefault(np.isfinite(y).tobytes(), []).append(name)
+    est = {}
+    for names in groups.values():
+        ok = np.isfinite(series[names[0]])
+        Wk = np.where(ok, W, 0.0)
+        bad |= np.count_nonzero(Wk > 0, axis=1) < trend_deg + 6
+        Y = np.stack([np.where(ok, series[n], 0.0) for n in names], -1)
+        coef, _ = _wlstsq_many(A, Y, Wk)
+        for j, name in enumerate(names):
+            est[name] = np.hypot(coef[:, k, j], coef[:, k + 1, j])
+            if name.endswith("_y"):
+                est[name[:-2] + "_phase"] = np.arctan2(coef[:, k + 1, j], coef[:, k, j])
+    d = np.degrees(est["shoulder_phase"] - est["hip_phase"])
+    d = (d + 180.0) % 360.0 - 180.0
+    est["yaw_phase"] = np.where(d == -180.0, 180.0, d)
+    means = []
+    for x in widths:
+        Wx = np.where(np.isfinite(x), W, 0.0)
+        tot = Wx.sum(1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            means.append(np.where(tot > 0, (Wx * np.nan_to_num(x)).sum(1) / tot, np.nan))
+    sw, hw = means
+    with np.errstate(invalid="ignore", divide="ignore"):
+        est["cm"] = sw / (sw + hw)
+        est["shr"] = sw / hw
+        hy = est["hip_y"]
+        est["torsion"] = np.where(hy > 0, est["shoulder_y"] / np.where(hy > 0, hy, 1.0), np.nan)
+    return {key: np.where(bad, np.nan, v) for key, v in est.items()}
+
+
+def _boot_period_steps(t, y, T, W, rel=0.004, n_harm=4) -> np.ndarray:
+    """Each resample's period (rows of frame weights ``W``, (B, T)): the minimum of the
+    weighted :func:`refine_period` cost near ``T``, by one parabola through ``T (1 - rel),
+    T, T (1 + rel)``; NaN when the parabola opens downwards, the step leaves
+    ``T (1 +/- 5 rel)`` or fewer than 20 frames are weighted."""
+    ok = np.isfinite(y)[None] & (W > 0)
+    n = ok.sum(1)
+    tt = np.broadcast_to(t, W.shape)
+    t0 = np.where(ok, tt, np.inf).min(1, keepdims=True)
+    t1 = np.where(ok, tt, -np.inf).max(1, keepdims=True)
+    x = 2.0 * (tt - t0) / np.maximum(t1 - t0, 1e-12) - 1.0  # each resample's own domain
+    x = np.where(np.isfinite(x), x, 0.0)
+    V = np.polynomial.legendre.legvander(x, 3)
+    Wk, yk = np.where(ok, W, 0.0), np.where(np.isfinite(y), y, 0.0)
+    h = rel * T
+    costs = []
+    for j in (-1, 0, 1):
+        H = _harmonics(t, 2 * np.pi / (T + j * h), range(1, n_harm + 1))
+        A = np.concatenate([V, np.broadcast_to(H, V.shape[:2] + H.shape[1:])], -1)
+        costs.append(_wlstsq_many(A, yk[:, None], Wk)[1][:, 0])
+    cm, c0, cp = costs
+    den = cm - 2 * c0 + cp
+    with np.errstate(invalid="ignore", divide="ignore"):
+        step = 0.5 * h * (cm - cp) / den
+    good = (n >= 20) & (den > 0) & (np.abs(step) <= 5 * h)
+    return np.where(good, T + step, np.nan)
+
+
 def direct_indices(
     traj: Trajectory, *, period_s: float | None = None, up=None, n_boot: int = 200, seed: int = 0
 ) -> dict:
@@ -410,12 +491,14 @@ def direct_indices(
     ``shoulder_hip_ratio``, ``period_s``, ``cutting_torsion_deg`` (stderr null),
     ``shoulder_rotation_deg`` / ``hip_rotation_deg`` ``{"x", "y", "z"}``; plus
     ``yaw_phase_deg`` (the shoulder yaw's phase minus the hip yaw's, (-180, 180]; 180 =
-    counter-rotation), ``method`` ``"direct"``, ``frames``, ``cycles``, ``units`` and
-    ``warnings``.  Values null where the data cannot give them (a joint never seen, hip
+    counter-rotation), ``cm_widths`` (:func:`gaitfit.results.cm_widths`), ``method``
+    ``"direct"``, ``frames``, ``cycles``, ``units`` and ``warnings``.  Values null where the data cannot give them (a joint never seen, hip
     points that are not joint centres: :func:`hip_points_unreliable`; hip pitch always).
     See the module docstring for the definitions and the cycle bootstrap (``n_boot``
     resamples, ``seed``).
     """
+    from .results import cm_widths
+
     if not isinstance(traj, Trajectory):
         raise GaitfitError("direct_indices needs a Trajectory (gaitfit.io.read_trajectory)")
     if traj.dim != 3:
@@ -455,30 +538,30 @@ def direct_indices(
     blocks = _cycle_blocks(times, T)
     nb = int(blocks.max()) + 1
     rng = np.random.default_rng(seed)
-    boots = []
+    boots, n_valid = {}, 0
     if nb >= 2 and n_boot > 0:
-        for _ in range(int(n_boot)):
-            counts = np.bincount(rng.integers(0, nb, nb), minlength=nb).astype(float)
-            w = counts[blocks]
-            try:
-                b = _estimates(ser, times, T, trend_deg, widths, w)
-            except GaitfitError:
-                continue  # too few frames in this resample
-            if not given:
-                b["period"] = _period_step(times, ser["ankle_separation"], T, w)
-            boots.append(b)
+        W = np.stack(
+            [np.bincount(rng.integers(0, nb, nb), minlength=nb).astype(float)[blocks]
+             for _ in range(int(n_boot))]
+        )  # fmt: skip
+        boots = _boot_estimates(ser, times, T, trend_deg, widths, W)
+        valid = np.isfinite(boots["shoulder_x"])  # a resample with too few frames is left out
+        boots = {k: v[valid] for k, v in boots.items()}
+        n_valid = int(valid.sum())
+        if not given:
+            boots["period"] = _boot_period_steps(times, ser["ankle_separation"], T, W[valid])
     if not given:
         est["period"] = T
     se = {}
     for k in est:
-        vals = np.array([b.get(k, np.nan) for b in boots], float)
+        vals = np.asarray(boots.get(k, np.full(n_valid, np.nan)), float)
         vals = vals[np.isfinite(vals)]
         if k.endswith("_phase"):  # spread about the estimate, wrapped
             turn = 360.0 if k == "yaw_phase" else 2 * np.pi
             vals = (vals - est[k] + turn / 2) % turn - turn / 2
         se[k] = (
             float(np.std(vals, ddof=1) * math.sqrt(nb / (nb - 1)))
-            if vals.size >= max(10, 0.8 * len(boots))  # most resamples gave a value
+            if vals.size >= max(10, 0.8 * n_valid)  # most resamples gave a value
             else None
         )
     if nb < 2:
@@ -518,6 +601,7 @@ def direct_indices(
             "z": _entry(None),
         },
         "yaw_phase_deg": ent("yaw_phase", hip_null or sh_null),
+        "cm_widths": cm_widths(None if hip_null or sh_null else est["cm"]),
         "frames": int(p.shape[0]),
         "cycles": n_cycles,
         "units": traj.units,

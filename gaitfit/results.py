@@ -6,7 +6,8 @@
 (:mod:`gaitfit.fitting.diagnostics`) as the JSON's ``warnings``; :func:`emit_warnings`
 issues them as :class:`~gaitfit.errors.GaitfitWarning` for library users (the fit
 itself issues none); :func:`format_entry` writes an index entry
-``{"value", "stderr"}`` as text.
+``{"value", "stderr"}`` as text; :func:`cm_widths` says which widths a Cm is made of
+(the result JSON's ``cm_widths``, docs/conventions.md "Which Cm").
 """
 
 from __future__ import annotations
@@ -16,11 +17,38 @@ import warnings
 from .errors import GaitfitWarning
 from .fitting import diagnostics as dg
 
-__all__ = ["INDEX_KEYS", "result_json", "warning_text", "warning_texts", "emit_warnings",
-           "format_entry"]  # fmt: skip
+__all__ = ["INDEX_KEYS", "CM_WIDTHS", "JOINT_CENTRE_CM", "cm_widths", "cm_label", "result_json",
+           "warning_text", "warning_texts", "emit_warnings", "format_entry"]  # fmt: skip
 
 #: the scalar indices of the result JSON, in order
 INDEX_KEYS = ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s", "cutting_torsion_deg")
+
+
+#: the two kinds of Cm: from body widths (the thesis's and Cutting, Proffitt & Kozlowski's
+#: 49 % / 52 %; the thesis model's points) or from joint-centre widths (mocap skeletons)
+CM_WIDTHS = ("body-width", "joint-centre")
+#: Cm at or above this (s/h >= 1.38) is made of joint-centre widths: body widths give
+#: s/h 0.92-1.16 (Table 4 and its +100 % form, Cm 0.48-0.54), joint centres of real
+#: walkers s/h 1.8-2.1 (six CMU walks, Cm 0.646-0.675); nothing falls in between
+JOINT_CENTRE_CM = 0.58
+
+
+def cm_widths(cm) -> str | None:
+    """``"joint-centre"`` or ``"body-width"``: which widths a Cm value (or its entry
+    ``{"value", ...}``) is made of, by :data:`JOINT_CENTRE_CM`; ``None`` for a null Cm."""
+    v = cm.get("value") if isinstance(cm, dict) else cm
+    if v is None or not v == v:
+        return None
+    return "joint-centre" if float(v) >= JOINT_CENTRE_CM else "body-width"
+
+
+def cm_label(kind: str | None) -> str:
+    """The words for a Cm of ``kind`` (:data:`CM_WIDTHS`) in tables and plots."""
+    if kind == "joint-centre":
+        return "Cm from joint-centre widths (not comparable with the thesis's body-width 49 %/52 %)"
+    if kind == "body-width":
+        return "Cm from body widths (the thesis's: 49 % female, 52 % male)"
+    return "Cm (widths unknown: Cm not identifiable)"
 
 
 def _thinned(d: dg.Thinned) -> str:
@@ -123,6 +151,7 @@ def result_json(result, input_name: str | None = None) -> dict:
     d = {"input": input_name}
     for k in INDEX_KEYS:
         d[k] = result.indices[k]
+    d["cm_widths"] = cm_widths(d["cm"])
     d["shoulder_rotation_deg"] = result.indices["shoulder_rotation_deg"]
     d["hip_rotation_deg"] = result.indices["hip_rotation_deg"]
     d["fit"] = {

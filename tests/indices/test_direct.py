@@ -11,7 +11,13 @@ import numpy as np
 import pytest
 
 from gaitfit.core.trajectory import Trajectory
-from gaitfit.direct import direct_indices, direct_series, hip_points_unreliable, refine_period
+from gaitfit.direct import (
+    direct_indices,
+    direct_series,
+    harmonic_amplitude,
+    hip_points_unreliable,
+    refine_period,
+)
 from gaitfit.errors import GaitfitError
 from gaitfit.io import read_trajectory
 from gaitfit.model.patterns import pattern
@@ -213,6 +219,7 @@ def test_real_cmu_walks_match_the_independent_measurement(name):
     assert abs(d["hip_rotation_deg"]["y"]["value"] - hy) < 0.25
     assert abs(d["torsion_ratio"]["value"] - r) < 0.1 * max(r, 0.5)
     assert 0.6 < d["cm"]["value"] < 0.7  # joint-centre widths: shoulders ~2x the hips
+    assert d["cm_widths"] == "joint-centre"
     assert d["hip_rotation_deg"]["y"]["stderr"] > 0
 
 
@@ -227,3 +234,76 @@ def test_angle_signs_follow_the_model():
     k = int(round(0.25 * float(P.period_s) * tr.fps))
     t = np.asarray(tr.times)[k] / float(P.period_s)
     assert abs(ser["hip"][k, 0] - hp[0] * np.sin(2 * np.pi * t)) < 0.02
+
+
+def _loop_bootstrap(tr, n_boot, seed, period_s=None):
+    """The cycle bootstrap written as a plain loop, one ``numpy.linalg.lstsq`` per
+    regression and resample (the vectorised estimator must give the same numbers)."""
+    ser = direct_series(tr, period_s=period_s)
+    t, T = np.asarray(tr.times), ser["period_s"]
+    nb = max(int(np.floor(np.ptp(t) / T + 1e-9)), 1)
+    blocks = np.minimum(np.floor((t - t[0]) / T + 1e-9).astype(int), nb - 1)
+    trend = int(min(3, np.ptp(t) / T // 2))
+    rng = np.random.default_rng(seed)
+
+    def cost(w, Tp):
+        ok = np.isfinite(ser["ankle_separation"]) & (w > 0)
+        tt, yy, ww = t[ok], ser["ankle_separation"][ok], w[ok]
+        x = 2 * (tt - tt.min()) / (tt.max() - tt.min()) - 1
+        om = 2 * np.pi / Tp
+        A = np.column_stack(
+            [np.polynomial.legendre.legvander(x, 3)]
+            + [f(k * om * tt) for k in range(1, 5) for f in (np.cos, np.sin)]
+        )
+        c, *_ = np.linalg.lstsq(A * np.sqrt(ww)[:, None], yy * np.sqrt(ww), rcond=None)
+        return float(np.sum(ww * (A @ c - yy) ** 2))
+
+    out = {"sy": [], "hy": [], "hx": [], "period": []}
+    for _ in range(n_boot):
+        w = np.bincount(rng.integers(0, nb, nb), minlength=nb).astype(float)[blocks]
+        amp = {
+            k: harmonic_amplitude(t, ser[part][:, ax], T, trend_deg=trend, weights=w)["amp1"]
+            for k, part, ax in (("sy", "shoulder", 1), ("hy", "hip", 1), ("hx", "hip", 0))
+        }
+        for k, v in amp.items():
+            out[k].append(v)
+        h = 0.004 * T
+        cm, c0, cp = (cost(w, T + j * h) for j in (-1, 0, 1))
+        den = cm - 2 * c0 + cp
+        step = 0.5 * h * (cm - cp) / den if den > 0 else np.inf
+        out["period"].append(T + step if abs(step) <= 5 * h else np.nan)
+    se = {}
+    for k, v in out.items():  # a stderr only where most resamples gave a value
+        v = np.asarray(v)[np.isfinite(v)]
+        se[k] = np.std(v, ddof=1) * np.sqrt(nb / (nb - 1)) if v.size >= 0.8 * n_boot else None
+    return se
+
+
+@pytest.mark.parametrize("case", ["noisy_gappy_synthetic", "cmu_07_01"])
+def test_vectorised_bootstrap_equals_the_loop(case):
+    """The bootstrap's stderrs (all resamples solved at once) equal a loop of lstsq over
+    the same resamples to 1e-9 relative: on a noisy walker with 10 % of joints missing and
+    on a real CMU walk (period estimated, so the period step is compared too)."""
+    if case == "cmu_07_01":
+        if not (_CMU / "07_01.bvh").exists():
+            pytest.skip("external data not present")
+        tr = read_trajectory(_CMU / "07_01.bvh")
+    else:
+        _, tr = _walker("1.10-4.00", cycles=5.0, fps=50.0)
+        rng = np.random.default_rng(7)
+        pos = np.asarray(tr.positions) + rng.normal(0.0, 3.0, tr.positions.shape)
+        pos[rng.random(pos.shape[:2]) < 0.1] = np.nan
+        tr = tr.with_positions(pos)
+    d = direct_indices(tr, n_boot=60, seed=3)
+    ref = _loop_bootstrap(tr, 60, 3)
+    got = {
+        "sy": d["shoulder_rotation_deg"]["y"]["stderr"],
+        "hy": d["hip_rotation_deg"]["y"]["stderr"],
+        "hx": d["hip_rotation_deg"]["x"]["stderr"],
+        "period": d["period_s"]["stderr"],
+    }
+    for k, v in ref.items():
+        assert (got[k] is None) == (v is None), k
+        if v is not None:
+            assert got[k] == pytest.approx(v, rel=1e-9), k
+    assert ref["sy"] is not None and ref["hy"] is not None
