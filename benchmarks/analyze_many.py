@@ -23,6 +23,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -30,6 +31,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this tree's gaitfit, also for the trials
 PATTERNS = (
     "1.04-1.00",
     "1.10-4.00",
@@ -69,15 +71,19 @@ def make_trials(folder: Path, n: int, seed: int = 0) -> list[str]:
     return files
 
 
-def _timed(cmd, env) -> tuple[float, str]:
+def _timed(cmd, env) -> tuple[float, float, str]:
+    """Wall seconds, CPU seconds (user + system, the child's) and stderr of one run."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     p = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=1800)
     dt = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if p.returncode != 0:
         sys.exit(
             f"analyze_many: {' '.join(cmd[:4])} ... failed ({p.returncode}): {p.stderr[-600:]}"
         )
-    return dt, p.stderr
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return dt, cpu, p.stderr
 
 
 def main(argv=None) -> dict:
@@ -104,17 +110,19 @@ def main(argv=None) -> dict:
                        for _ in range(2))  # fmt: skip
         print(f"{a.files} trials written ({gen_s:.1f} s); imports {t_import:.2f} s; cold run ...",
               file=sys.stderr)  # fmt: skip
-        cold1, _ = _timed(one, env)  # fills the cache (the 1-file, -O0 programs)
-        coldn, _ = _timed(many, env)  # and the N-file programs (default XLA optimisation)
-        t1 = min(_timed(one, env)[0] for _ in range(a.repeats))
-        tn = min(_timed(many, env)[0] for _ in range(a.repeats))
+        cold1 = _timed(one, env)[0]  # fills the cache (the 1-file, -O0 programs)
+        coldn = _timed(many, env)[0]  # and the N-file programs (default XLA optimisation)
+        runs1 = [_timed(one, env)[:2] for _ in range(a.repeats)]
+        runsn = [_timed(many, env)[:2] for _ in range(a.repeats)]
         results = json.loads(Path(out).read_text())
         failed = [r["input"] for r in results if r.get("error")]
-        _, log1 = _timed(one, {**env, "JAX_LOG_COMPILES": "1"})
-        _, logn = _timed(many, {**env, "JAX_LOG_COMPILES": "1"})
+        log1 = _timed(one, {**env, "JAX_LOG_COMPILES": "1"})[2]
+        logn = _timed(many, {**env, "JAX_LOG_COMPILES": "1"})[2]
     n_comp1 = len(re.findall(r"^.*Compiling ", log1, flags=re.M))
     n_compn = len(re.findall(r"^.*Compiling ", logn, flags=re.M))
+    (t1, c1), (tn, cn) = min(runs1), min(runsn)
     per = (tn - t1) / (a.files - 1)
+    per_cpu = (cn - c1) / (a.files - 1)
     summary = {
         "files": a.files,
         "import_s": t_import,
@@ -124,6 +132,7 @@ def main(argv=None) -> dict:
         "warm_1_file_s": t1,
         "warm_n_files_s": tn,
         "per_extra_file_s": per,
+        "per_extra_file_cpu_s": per_cpu,
         "target_per_extra_file_s": TARGET_S,
         "met": per <= TARGET_S,
         "compiles_1_file": n_comp1,
@@ -136,7 +145,7 @@ def main(argv=None) -> dict:
     print(
         f"imports {t_import:.2f} s | cold: 1 file {cold1:.2f} s, {a.files} files {coldn:.2f} s | "
         f"warm cache: 1 file {t1:.2f} s, {a.files} files {tn:.2f} s | per extra file "
-        f"{per:.3f} s (target {TARGET_S}) | XLA compiles {n_comp1} / {n_compn} | "
+        f"{per:.3f} s (target {TARGET_S}), CPU {per_cpu:.3f} s | XLA compiles {n_comp1} / {n_compn} | "
         f"load {load0[0]:.2f}",
         file=sys.stderr,
     )

@@ -21,6 +21,7 @@ __all__ = [
     "fast_compile",
     "float64",
     "cache_dir",
+    "single_thread_blas",
 ]
 
 
@@ -112,11 +113,53 @@ def fast_compile() -> None:
     os.environ["XLA_FLAGS"] = (flags + " --xla_backend_optimization_level=0").strip()
 
 
+def single_thread_blas() -> int:
+    """Cap the already loaded OpenBLAS libraries (numpy's, scipy's) at one thread each;
+    returns how many were capped (0 where none is found, e.g. not Linux, another BLAS).
+
+    gaitfit's matrices are small (a fit's covariance is a few hundred square), where
+    OpenBLAS's threads gain little and, on a shared 2-core machine, spin: measured under
+    load 5, ``numpy.linalg.eigh`` of a 300 x 300 matrix took 65 ms with the default threads
+    and 7.5 ms with one, and ``gaitfit analyze`` of many CSV trials 2.1 s per file against
+    0.064 s (benchmarks/analyze_many.py).  The environment variable cannot do it here:
+    ``import gaitfit`` has loaded numpy before a program starts.  scipy.linalg is imported
+    first, so that its library is loaded and capped too.  An explicit
+    ``OPENBLAS_NUM_THREADS`` is kept."""
+    if os.environ.get("OPENBLAS_NUM_THREADS"):
+        return 0
+    import ctypes
+
+    try:  # scipy brings its own OpenBLAS, loaded with scipy.linalg (the fit uses it)
+        import scipy.linalg  # noqa: F401
+    except ImportError:  # pragma: no cover - scipy is a dependency
+        pass
+
+    try:
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as f:
+            libs = {ln.split()[-1] for ln in f if "openblas" in ln.lower() and ".so" in ln}
+    except OSError:
+        return 0
+    names = ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
+             "openblas_set_num_threads64_", "openblas_set_num_threads")  # fmt: skip
+    n = 0
+    for path in sorted(libs):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        fn = next((getattr(lib, name) for name in names if hasattr(lib, name)), None)
+        if fn is not None:
+            fn(ctypes.c_int(1))
+            n += 1
+    return n
+
+
 def configure(*, fast: bool = False) -> None:
     """All of the above for a gaitfit program: quiet OpenCV, float64, compilation cache,
-    and (``fast=True``) the -O0 compile for a one-shot command."""
+    one BLAS thread, and (``fast=True``) the -O0 compile for a one-shot command."""
     quiet_opencv()
     if fast:
         fast_compile()
     enable_float64()
     enable_compilation_cache()
+    single_thread_blas()
