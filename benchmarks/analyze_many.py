@@ -98,8 +98,8 @@ def main(argv=None) -> dict:
     load0 = list(os.getloadavg())
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(a.dir or tmp)
-        env = {**os.environ, "GAITFIT_CACHE_DIR": str(work / "jax-cache"),
-               "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}  # fmt: skip
+        path = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+        env = {**os.environ, "GAITFIT_CACHE_DIR": str(work / "jax-cache"), "PYTHONPATH": path}
         t = time.perf_counter()
         files = make_trials(work / "trials", a.files)
         gen_s = time.perf_counter() - t
@@ -145,8 +145,8 @@ def main(argv=None) -> dict:
     print(
         f"imports {t_import:.2f} s | cold: 1 file {cold1:.2f} s, {a.files} files {coldn:.2f} s | "
         f"warm cache: 1 file {t1:.2f} s, {a.files} files {tn:.2f} s | per extra file "
-        f"{per:.3f} s (target {TARGET_S}), CPU {per_cpu:.3f} s | XLA compiles {n_comp1} / {n_compn} | "
-        f"load {load0[0]:.2f}",
+        f"{per:.3f} s (target {TARGET_S}), CPU {per_cpu:.3f} s | XLA compiles {n_comp1} / "
+        f"{n_compn} | load {load0[0]:.2f}",
         file=sys.stderr,
     )
     print(json.dumps(summary))

@@ -492,8 +492,9 @@ def direct_indices(
     ``shoulder_rotation_deg`` / ``hip_rotation_deg`` ``{"x", "y", "z"}``; plus
     ``yaw_phase_deg`` (the shoulder yaw's phase minus the hip yaw's, (-180, 180]; 180 =
     counter-rotation), ``cm_widths`` (:func:`gaitfit.results.cm_widths`), ``method``
-    ``"direct"``, ``frames``, ``cycles``, ``units`` and ``warnings``.  Values null where the data cannot give them (a joint never seen, hip
-    points that are not joint centres: :func:`hip_points_unreliable`; hip pitch always).
+    ``"direct"``, ``frames``, ``cycles``, ``units`` and ``warnings``.  Values null where
+    the data cannot give them (a joint never seen, hip points that are not joint centres:
+    :func:`hip_points_unreliable`; hip pitch always).
     See the module docstring for the definitions and the cycle bootstrap (``n_boot``
     resamples, ``seed``).
     """

@@ -17,8 +17,9 @@ import warnings
 from .errors import GaitfitWarning
 from .fitting import diagnostics as dg
 
-__all__ = ["INDEX_KEYS", "CM_WIDTHS", "JOINT_CENTRE_CM", "cm_widths", "cm_label", "result_json",
-           "warning_text", "warning_texts", "emit_warnings", "format_entry"]  # fmt: skip
+__all__ = ["INDEX_KEYS", "CM_WIDTHS", "CM_WIDTHS_WORDS", "JOINT_CENTRE_CM", "cm_widths",
+           "cm_label", "result_json", "warning_text", "warning_texts", "emit_warnings",
+           "format_entry"]  # fmt: skip
 
 #: the scalar indices of the result JSON, in order
 INDEX_KEYS = ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s", "cutting_torsion_deg")
@@ -27,6 +28,8 @@ INDEX_KEYS = ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s", "cutting_
 #: the two kinds of Cm: from body widths (the thesis's and Cutting, Proffitt & Kozlowski's
 #: 49 % / 52 %; the thesis model's points) or from joint-centre widths (mocap skeletons)
 CM_WIDTHS = ("body-width", "joint-centre")
+#: each kind in a few words, for tables
+CM_WIDTHS_WORDS = {"body-width": "body widths", "joint-centre": "joint-centre widths"}
 #: Cm at or above this (s/h >= 1.38) is made of joint-centre widths: body widths give
 #: s/h 0.92-1.16 (Table 4 and its +100 % form, Cm 0.48-0.54), joint centres of real
 #: walkers s/h 1.8-2.1 (six CMU walks, Cm 0.646-0.675); nothing falls in between

@@ -18,7 +18,7 @@ import numpy as np
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError, GaitfitWarning
 from ..fitting import FitOptions, fit
-from ..results import format_entry, result_json
+from ..results import CM_WIDTHS_WORDS, format_entry, result_json
 
 __all__ = [
     "VIDEO_SUFFIXES",
@@ -281,7 +281,10 @@ def format_table(results: list[dict]) -> str:
         if r.get("error"):
             lines.append(f"   error: {r['error']}")
             continue
-        lines.append(f"   center of moment Cm     {format_entry(r['cm'])}")
+        kind = CM_WIDTHS_WORDS.get(r.get("cm_widths"))
+        lines.append(
+            f"   center of moment Cm     {format_entry(r['cm'])}" + (f"  ({kind})" if kind else "")
+        )
         lines.append(f"   torsion ratio (sh/hip)  {format_entry(r['torsion_ratio'])}")
         lines.append(f"   shoulder/hip size ratio {format_entry(r['shoulder_hip_ratio'])}")
         lines.append(f"   period (s)              {format_entry(r['period_s'])}")

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from ..errors import GaitfitError
 from ..io.atomic import atomic_path
+from ..results import JOINT_CENTRE_CM, cm_label, cm_widths
 
 __all__ = ["write_report", "report_html"]
 
@@ -41,6 +42,25 @@ _INDEX_ROWS = (
     ("period_s", "gait period", "s"),
     ("cutting_torsion_deg", "Cutting torsion index (angle A - angle B)", "deg"),
 )
+
+
+#: what the Cm row means, by the kind of widths (docs/conventions.md, "Which Cm")
+_Q = JOINT_CENTRE_CM / (1 - JOINT_CENTRE_CM)  # the s/h of the threshold
+_CM_NOTE = {
+    "joint-centre": (
+        f"Cm widths: joint centres (Cm >= {JOINT_CENTRE_CM:.2f}: the shoulder points are at "
+        f"least {_Q:.2f} times as far apart as the hip points, as joint centres of real "
+        "skeletons and mocap are). The thesis's 49 % (female) and 52 % (male) are Cutting, "
+        "Proffitt & Kozlowski's body widths (s/h 0.99 and 1.10), so this Cm is not placed "
+        "against them; six real CMU walks give 0.646-0.675 (sex not labelled)."
+    ),
+    "body-width": (
+        f"Cm widths: body widths (Cm < {JOINT_CENTRE_CM:.2f}), the thesis's definition: its "
+        "points lie on shoulder and hip circles whose diameters are the body widths; compare "
+        "with 49 % (female) and 52 % (male) (Cutting, Proffitt & Kozlowski 1978, Table 1)."
+    ),
+    None: "Cm widths: unknown (Cm not identifiable).",
+}
 
 
 def _png(fig) -> str:
@@ -108,7 +128,10 @@ def report_html(result: dict, plots: list[tuple[str, str]], *, title: str | None
     name = str(result.get("input"))
     title = title or f"gaitfit report: {Path(name).name}"
     rows = []
+    kind = result["cm_widths"] if "cm_widths" in result else cm_widths(result.get("cm"))
     for key, label, unit in _INDEX_ROWS:
+        if key == "cm":
+            label = f"{label}: {cm_label(kind)}"
         v, s = _num(result.get(key))
         rows.append(
             f"<tr><td>{esc(label)}</td><td class='num'>{v}</td><td class='num'>{s}</td>"
@@ -153,6 +176,7 @@ def report_html(result: dict, plots: list[tuple[str, str]], *, title: str | None
 <h2>Rotation amplitudes (deg)</h2>
 <table><tr><th></th><th>x (roll)</th><th>stderr</th><th>y (yaw)</th><th>stderr</th>
 <th>z (pitch)</th><th>stderr</th></tr>{"".join(rot)}</table>
+<p class="meta" id="cm-widths">{esc(_CM_NOTE.get(kind, _CM_NOTE[None]))}</p>
 <h2>Warnings</h2>{warn_html}
 <h2>Fit</h2><table>{fit_rows}</table>
 <h2>Plots</h2>

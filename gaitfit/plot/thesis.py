@@ -187,12 +187,13 @@ def plot_center_of_moment(params=("1.10-4.00", "0.98-0.25"), *, ax=None):
         ax.plot(*cm_pt, "o", color="k", ms=7, label="center of moment" if i == 0 else None)
         ax.plot(*cg, "x", color="#2ca02c", ms=8, mew=2,
                 label="centroid of the 13 points (centre of gravity stand-in)" if i == 0 else None)  # fmt: skip
-        ax.text(x0, q[:, 1].min() - 0.2, f"{label_of(p, i)}\nCm = {100 * cm:.1f} % of torso",
-                ha="center", va="top", fontsize=9)  # fmt: skip
+        txt = f"{label_of(p, i)}\nCm = {100 * cm:.1f} % of torso (body widths)"
+        ax.text(x0, q[:, 1].min() - 0.2, txt, ha="center", va="top", fontsize=9)
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False)
     ax.set_axis_off()
-    ax.set_title("centers of moment and gravity (front view)", fontsize=10)
+    ax.set_title("centers of moment and gravity (front view; thesis model: body widths)",
+                 fontsize=10)  # fmt: skip
     return ax
 
 
@@ -238,5 +239,8 @@ def plot_patterns(names: Sequence[str] | None = None, *, gain: float = 3.0, ax=N
         )  # fmt: skip
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_axis_off()
-    ax.set_title(f"Table 4 patterns: front view, and shoulder/hip lines from above (yaw x{gain:g})")
+    ax.set_title(
+        f"Table 4 patterns: front view (Cm from body widths), and shoulder/hip lines from "
+        f"above (yaw x{gain:g})"
+    )
     return ax

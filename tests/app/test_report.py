@@ -10,11 +10,13 @@ import json
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
 from gaitfit.app.cli import main
 
+CMU = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external" / "cmu-mocap"
 CHROMIUM = next(
     (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)),
     None,
@@ -71,6 +73,45 @@ def test_report_table_is_the_analyze_result(made, capsys):
     assert abs(res["torsion_ratio"]["value"] - 4.0) < 0.4
     for w in res["warnings"]:
         assert w.replace("'", "&#x27;") in text
+
+
+def _cm_cell(text) -> float:
+    """The value cell of the page's Cm row."""
+    m = re.search(
+        r"center of moment Cm \(Formula 1\): (.*?)</td><td class='num'>([-0-9.e]+)<", text
+    )
+    assert m, "no Cm row"
+    return float(m.group(2))
+
+
+def test_report_of_a_thesis_walker_says_body_widths(made):
+    """A synthesized walker's points lie on the thesis's shoulder and hip circles: its Cm
+    (0.524) is a body-width Cm and is put against 49 %/52 %."""
+    _, _, html = made
+    text = html.read_text(encoding="utf-8")
+    assert "Cm from body widths" in text and "Cm from joint-centre widths" not in text
+    assert "Cm widths: body widths" in text
+    assert abs(_cm_cell(text) - 0.524) < 0.005
+
+
+@pytest.mark.skipif(not (CMU / "07_01.bvh").exists(), reason="external data not present")
+def test_report_of_real_mocap_names_the_joint_centre_cm(tmp_path, capsys):
+    """CMU 07_01 (a real walk, a BVH skeleton of joint centres): the page and the JSON
+    say the Cm is made of joint-centre widths and do not put it against 49 %/52 %; the
+    value is the independent script's 0.649 (shared/data/external/README.md) within 0.03."""
+    bvh = CMU / "07_01.bvh"
+    html = tmp_path / "mocap.html"
+    assert main(["report", str(bvh), "--out", str(html)]) == 0
+    text = html.read_text(encoding="utf-8")
+    assert "Cm from joint-centre widths (not comparable with the thesis" in text
+    assert "Cm widths: joint centres" in text and "Cm from body widths" not in text
+    v = _cm_cell(text)
+    assert 0.62 < v < 0.70 and abs(v - 0.649) < 0.03, v
+    capsys.readouterr()
+    assert main(["analyze", str(bvh), "--json", "-"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["cm_widths"] == "joint-centre" and res["direct"]["cm_widths"] == "joint-centre"
+    assert f"{res['cm']['value']:.4g}" == f"{v:.4g}"
 
 
 def test_analyze_plot_writes_png(made, capsys):

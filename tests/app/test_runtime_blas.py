@@ -32,7 +32,8 @@ print(json.dumps({"before": before, "after": threads()}))
 
 
 def _probe(**env):
-    base = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    drop = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")  # all set OpenBLAS
+    base = {k: v for k, v in os.environ.items() if k not in drop}
     p = subprocess.run([sys.executable, "-c", _PROBE], env={**base, **env},
                        capture_output=True, text=True, timeout=120, check=True)  # fmt: skip
     return json.loads(p.stdout.strip().splitlines()[-1])

@@ -163,6 +163,40 @@ def test_plot_scales_marks_and_not_identifiable():
     assert isinstance(gp.plot_scales(_result(tr=30.0, cm=0.65)), Axes)
 
 
+def _form_rows(ax) -> dict[str, float]:
+    """Form-row title -> its y (the text sits 0.3 above the row)."""
+    return {t.get_text(): t.get_position()[1] - 0.3 for t in ax.texts
+            if t.get_text().startswith("form:")}  # fmt: skip
+
+
+def test_plot_scales_labels_which_cm_and_keeps_anchors_to_body_widths():
+    """A body-width Cm is drawn against 49 %/52 %; a joint-centre Cm (mocap: 0.65) gets
+    no such anchors, on its own labelled row; the kind comes from ``cm_widths`` or, in
+    results without the key, from the value."""
+    body = _result("thesis.csv", cm=0.523)
+    joint = _result("mocap.bvh", cm=0.65) | {"cm_widths": "joint-centre"}
+    old_joint = _result("old.bvh", cm=0.66)  # written before cm_widths existed
+    for res, kinds in (([body], {"body"}), ([joint], {"joint"}), ([old_joint], {"joint"}),
+                       ([body, joint], {"body", "joint"})):  # fmt: skip
+        ax = gp.plot_scales(res)
+        texts = [t.get_text() for t in ax.texts]
+        rows = _form_rows(ax)
+        assert {("joint" if "joint-centre" in r else "body") for r in rows} == kinds, rows
+        assert ("49 %" in texts and "52 %" in texts) == ("body" in kinds), texts
+        assert any("CMU" in t for t in texts) == ("joint" in kinds)
+        # every walker's Cm marker sits on the row of its own kind
+        ys = {ln.get_label(): ln.get_ydata()[0] for ln in ax.lines
+              if not ln.get_label().startswith("_")}  # fmt: skip
+        for r in res:
+            k = "joint-centre" if r["cm"]["value"] > 0.6 else "body widths"
+            row_y = next(y for title, y in rows.items() if k in title)
+            assert abs(ys[r["input"]] - row_y) < 0.2, (r["input"], ys, rows)
+        plt.close("all")
+    fig = gp.result_figure([body, joint])
+    table = " ".join(t.get_text() for a in fig.axes for t in a.texts)
+    assert "(body widths)" in table and "(joint-centre widths)" in table
+
+
 def test_save_result_plot_writes_png(tmp_path):
     out = tmp_path / "sub" / "summary.png"
     res = [_result(), _result("b.csv", tr=None), {"input": "c.csv", "error": "c.csv: no such file"}]
