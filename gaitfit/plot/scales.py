@@ -208,8 +208,9 @@ def result_figure(results):
     from matplotlib.figure import Figure
 
     res = [results] if isinstance(results, dict) else list(results)
-    fig = Figure(figsize=(8.5, 7.0), dpi=100)
-    gs = fig.add_gridspec(3, 1, height_ratios=[1.1, 1.0, 0.7], hspace=0.4)
+    extra = max(len({result_cm_widths(r) for r in res if not r.get("error")} - {None}) - 1, 0)
+    fig = Figure(figsize=(8.5, 7.0 + 0.8 * extra), dpi=100)  # a second form row: taller
+    gs = fig.add_gridspec(3, 1, height_ratios=[1.1 + 0.5 * extra, 1.0, 0.7], hspace=0.4)
     plot_scales(res, ax=fig.add_subplot(gs[0]))
     _plot_rotations(fig.add_subplot(gs[1]), res)
     axt = fig.add_subplot(gs[2])
