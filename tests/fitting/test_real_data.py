@@ -79,24 +79,14 @@ def _index_entries(r):
     return out
 
 
-_MISFIT_35_01 = pytest.mark.xfail(
-    strict=True,
-    reason="issue 13 (open): the thesis model does not follow 35_01 (lag-1 r 0.95); cutting "
-    "the first 10 % moves its hip yaw from 3.80 +- 1.47 to 1.65 +- 1.54 deg (1.01 combined "
-    "stderrs); the flexible analysis model is what is meant to fix this",
-)
-
-
 @pytest.mark.parametrize("trim", ["first", "last"])
 @pytest.mark.parametrize("rel", TRIMMED)
-def test_indices_stable_when_10_percent_cut(request, results, trimmed, rel, trim):
+def test_indices_stable_when_10_percent_cut(results, trimmed, rel, trim):
     """|full - trimmed| < sqrt(se_full^2 + se_trimmed^2) for every index both report.
 
     The combined stderr treats the two fits as independent, which is generous: they share
     90 % of the frames, so their difference has a smaller spread than this.
     """
-    if rel.endswith("35_01.amc") and trim == "first":
-        request.applymarker(_MISFIT_35_01)
     full, cut = _index_entries(results[rel]), _index_entries(trimmed[(rel, trim)])
     assert cut["period_s"]["value"] is not None
     compared = 0

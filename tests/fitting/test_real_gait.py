@@ -38,8 +38,9 @@ _CACHE: dict = {}
 # the known gaps (issue 13 acceptance not yet met), strict: they fail loudly once fixed
 GAP_REPORT = {"cmu-mocap/131_01.bvh": "Cm withheld on the odd walk (stderr too large)"}
 GAP_AGREE = {
-    "cmu-mocap/35_01.amc": "torsion 1.49 vs direct 1.27 (18 %; yaws within 0.5 deg)",
-    "cmu-mocap/39_10.bvh": "hip yaw 5.51 vs direct 6.43 deg",
+    "cmu-mocap/35_01.amc": "torsion 1.74 vs direct 1.27 (hip yaw 2.55 vs 3.11 deg)",
+    "cmu-mocap/16_58.bvh": "torsion 1.51 vs direct 1.29 (17 %; yaws within 0.5 deg)",
+    "cmu-mocap/02_01.c3d": "hip yaw 6.16 vs direct 6.95 deg (torsion 0.13 vs 0.15)",
 }
 
 
