@@ -452,10 +452,12 @@ def _direct_text(results: dict) -> str:
         f"hip yaw's is {', '.join(f'{abs(p):.0f}' for p in ph)}° (180 = exact "
         "anti-phase, which the thesis's model assumes).",
         f"- Rolls: the direct roll exceeds the fit's on {n_roll} of {2 * len(nat)} "
-        "shoulder and hip rolls of these walks.  The fit's roll is the component at the "
-        "model's phase only (a sine locked to the gait cycle); the pelvis obliquity of "
-        "02_01 and 35_01 runs about 45° out of that phase (below), and the direct "
-        "amplitude counts all of it.",
+        "shoulder and hip rolls of these walks, by 0.1-1.2°.  The fitted roll has a free "
+        "phase and is the first harmonic of the model's line angle, as the direct one "
+        "is, so the phase is not the cause; the model's hip line also carries the legs "
+        "and the shoulder line the arms, and the fit does not follow the lines' roll "
+        "alone (on the model's own predicted joints the direct estimator gives back the "
+        "fitted roll).  Not yet resolved (issue 13).",
         "- The bootstrap stderrs rest on only 2-3 whole cycles per CMU trial (the "
         "recordings are 2.5-3.3 cycles long), so they are rough: a bootstrap over two or "
         "three blocks is itself uncertain (on 8-cycle synthetic walkers with noise the "

@@ -129,8 +129,10 @@ def test_reader_matrix(tmp_path, capfd, src, sfx, kind):
     # succeed cleanly; empty and wrong-format files never do
     ok = kind in ("truncated", "corrupted")
     rc, cap = check_error(capfd, ["analyze", bad, *extra, "--json", "-"], out, allow_ok=ok)
-    if rc == 0:
-        assert np.isfinite(json.loads(cap.out)["cm"]["value"])
+    if rc == 0:  # a fitted result: Cm, or a warning that says why it is withheld
+        res = json.loads(cap.out)
+        cm = res["cm"]["value"]
+        assert (cm is not None and np.isfinite(cm)) or res["warnings"], res["warnings"]
 
 
 # ---- data that cannot support a fit ----------------------------------------------------------
