@@ -164,8 +164,9 @@ def test_result_json_schema_and_value_stderr_format():
         extra={"azimuth_deg": 44.0, "elevation_deg": 1.0},
     )
     d = results.result_json(fr, "x.csv")
-    assert list(d) == ["input", *results.INDEX_KEYS, "shoulder_rotation_deg",
+    assert list(d) == ["input", *results.INDEX_KEYS, "cm_widths", "shoulder_rotation_deg",
                        "hip_rotation_deg", "fit", "warnings"]  # fmt: skip
+    assert d["cm_widths"] == "body-width"  # Cm 0.5: the thesis's widths (docs/conventions.md)
     assert d["fit"] == {
         "converged": False,
         "rms_residual": 1.5,
