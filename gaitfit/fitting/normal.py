@@ -90,19 +90,6 @@ def param_groups(theta, data: FitData, zlive=None):
     if dim == 3:
         add([Z3.HEADING], None, B, offset["heading"] + np.arange(nb))
     add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
-    if "torso_q" in theta:  # the flexible torso (forward.FLEX_KEYS), deg -> rad
-        oq = offset["torso_q"] + np.arange(8).reshape(2, 4)  # rows shoulder, hip
-        sh0, hp0 = Z.SHOULDER.start, Z.HIP.start
-        add([sh0, hp0], None, _D2R * cs[:, None], oq[:, 0:1])  # roll: cos f
-        add([sh0 + 1, hp0 + 1], None, _D2R * sn[:, None], oq[:, 1:2])  # yaw: sin f
-        add([sh0 + 2, hp0 + 2], None, _D2R * jnp.stack([cs, sn], -1), oq[:, 2:4])  # pitch
-        w2 = 2 * TWO_PI * phi
-        b2 = _D2R * jnp.stack([jnp.cos(w2), jnp.sin(w2)], -1)
-        add(np.r_[_range(Z.SHOULDER), _range(Z.HIP)], None, b2, offset["torso_h2"] + np.arange(12))
-    b3 = _D2R * jnp.stack([one, cs, sn], -1)  # axial rotations: const, cos f, sin f (deg)
-    for key, zs in (("axial", Z.AXIAL), ("axial_arm", Z.AXIAL_ARM)):  # femur, humerus (2, 3)
-        if key in theta:
-            add(_range(zs), None, b3, offset[key] + np.arange(6))
     add(
         [nz],
         None,
@@ -126,6 +113,27 @@ def param_groups(theta, data: FitData, zlive=None):
     sc += [("log_L", 0, Z.SCALE, one * jnp.exp(theta["log_L"]))]
     if "seg_asym" in theta:
         sc += [("seg_asym", i, Z.ASYM.start + i, one) for i in range(4)]
+    # the flexible model's Fourier terms (forward.FLEX_KEYS, deg -> rad) join the scalars'
+    # group, each with its own time course u: as groups of their own (one per basis)
+    # they tripled the pairs of groups, and a torso-only batch fit's time per LM step
+    # with them (benchmarks/fit.py: 290 -> see benchmarks/README.md)
+    if "torso_q" in theta:  # (2, 4): rows shoulder, hip; roll cos, yaw sin, pitch cos, sin
+        w2 = 2 * TWO_PI * phi
+        c2, s2 = jnp.cos(w2), jnp.sin(w2)
+        for i, base in enumerate((sh, hp)):
+            zs_q = (base, base + 1, base + 2, base + 2)
+            for k, (zq, uq) in enumerate(zip(zs_q, (cs, sn, cs, sn), strict=True)):
+                sc.append(("torso_q", 4 * i + k, zq, _D2R * uq))
+        tz = np.r_[_range(Z.SHOULDER), _range(Z.HIP)]
+        for a in range(6):  # torso_h2 (6, 2): cos 2f, sin 2f
+            sc += [("torso_h2", 2 * a, int(tz[a]), _D2R * c2)]
+            sc += [("torso_h2", 2 * a + 1, int(tz[a]), _D2R * s2)]
+    for key, zs in (("axial", Z.AXIAL), ("axial_arm", Z.AXIAL_ARM)):  # femur, humerus (2, 3)
+        if key in theta:  # const, cos f, sin f (deg)
+            for i in range(2):
+                sc += [
+                    (key, 3 * i + k, zs.start + i, _D2R * u) for k, u in enumerate((one, cs, sn))
+                ]
     if dim == 3:
         sc += [("tilt", 0, Z3.TILT.start, one), ("tilt", 1, Z3.TILT.start + 1, one)]
     else:
