@@ -13,6 +13,15 @@ model-free 3D estimate :func:`gaitfit.direct.direct_indices` of the same recordi
     PYTHONPATH=$PWD python scripts/validate_video.py joints [--patterns 1.10-4.00 ...]
     PYTHONPATH=$PWD python scripts/validate_video.py video FILE.c3d [...]
 
+``cmu``: each real CMU walk (``scripts/make_population_prior.py``'s list) projected
+exactly (``gaitfit.video.render.render_truth``, no occlusion) at 0/30/45/60/90 deg with
+0.5 px noise at 30 fps (every 4th frame of the 120 fps recordings), fitted in 2D with the view given and unknown, against the model-free 3D
+Cm and torsion of the same recording; ``--prior loo`` (default) fits walk k with the
+population prior built without it, ``all`` with the package's, ``none`` without
+(the ridge of 3D; also the mode for trees that predate the population prior).
+
+    PYTHONPATH=$PWD python scripts/validate_video.py cmu [--prior loo|all|none]
+
 Prints a Markdown table (``docs/video_validation.md`` holds the results).
 """
 
@@ -149,6 +158,90 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
     return rows
 
 
+def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
+    import dataclasses
+
+    from gaitfit.direct import direct_indices
+    from gaitfit.fitting import FitOptions
+    from gaitfit.io import read_trajectory
+    from gaitfit.video.render import render_truth
+
+    from make_population_prior import data_dir  # scripts/ is on sys.path (main)
+
+    d = data_dir()
+    rows = []
+    for name in names:
+        t3 = read_trajectory(d / name).canonical()
+        stride = max(1, int(round(t3.fps / fps)))  # a video's frame rate
+        t3 = Trajectory(
+            positions=np.asarray(t3.positions)[::stride],
+            times=np.asarray(t3.times)[::stride],
+            fps=t3.fps / stride,
+            units=t3.units,
+            coords=t3.coords,
+        )
+        ref = direct_indices(t3)
+        ref_cm, ref_tr = ref["cm"]["value"], ref["torsion_ratio"]["value"]
+        stem = Path(name).stem
+        opts = None
+        if prior != "none":
+            opts = FitOptions()
+            opts = dataclasses.replace(
+                opts, population_exclude=(stem,) if prior == "loo" else ()
+            )
+        seen = set()
+        for az in azimuths:
+            truth = render_truth(t3, Camera(azimuth_deg=az, image_size=(640, 480)))
+            pos = np.asarray(truth.positions, float)
+            pos = pos + np.random.default_rng(int(az)).normal(scale=noise_px, size=pos.shape)
+            obs = Trajectory(
+                positions=pos, times=np.asarray(t3.times), fps=t3.fps, units="px", coords="image"
+            )
+            for known in known_modes:
+                kw = {"azimuth_deg": az, "elevation_deg": 0.0} if known else {}
+                if opts is not None:
+                    kw["options"] = opts
+                t0 = time.perf_counter()
+                try:
+                    res = fit(obs, **kw)
+                except GaitfitError as e:
+                    rows.append((stem, az, "given" if known else "fitted", f"error: {e}"))
+                    continue
+                dt = time.perf_counter() - t0
+                first = known not in seen
+                seen.add(known)
+                cm = res.indices["cm"]
+                tr = res.indices["torsion_ratio"]
+                raw = res.extra.get("withheld", {}).get("torsion_ratio")
+                note = ""
+                if tr.get("value") is None and raw is not None and raw.get("value") is not None:
+                    note = f" [withheld: {raw['value']:.3f} ± {raw['stderr']:.3f}]"
+                    tr_err = ""
+                elif tr.get("value") is None:
+                    tr_err = ""
+                else:
+                    tr_err = f"{100 * (tr['value'] / ref_tr - 1):+.0f} %"
+                rows.append(
+                    (
+                        stem,
+                        f"{az:g}",
+                        "given" if known else "fitted",
+                        f"{ref_cm:.3f}",
+                        "withheld" if cm.get("value") is None
+                        else f"{cm['value']:.3f} ± {cm['stderr']:.3f}",
+                        "" if cm.get("value") is None else f"{cm['value'] - ref_cm:+.3f}",
+                        f"{ref_tr:.3f}",
+                        ("withheld" if tr.get("value") is None
+                         else f"{tr['value']:.3f} ± {tr['stderr']:.3f}") + note,
+                        tr_err,
+                        f"{res.extra['azimuth_deg']:.1f}",
+                        f"{dt:.1f}s, {res.iterations} steps" + (" (compile)" if first else ""),
+                    )
+                )
+                print("| " + " | ".join(str(c) for c in rows[-1]) + " |", flush=True)
+    return rows
+
+
 def main(argv=None):
     runtime.configure()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -165,7 +258,27 @@ def main(argv=None):
     v.add_argument("--noise", nargs="+", type=float, default=[0.0, 3.0])
     v.add_argument("--occlusion", nargs="+", default=["none", "depth"])
     v.add_argument("--known", nargs="+", default=["fitted", "given"])
+    c = sub.add_parser("cmu")
+    c.add_argument("--walks", nargs="+", default=None, help="default: the prior's walks")
+    c.add_argument("--azimuths", nargs="+", type=float, default=[0, 30, 45, 60, 90])
+    c.add_argument("--noise", type=float, default=0.5)
+    c.add_argument("--prior", choices=["loo", "all", "none"], default="loo")
+    c.add_argument("--known", nargs="+", default=["given", "fitted"])
     a = ap.parse_args(argv)
+    if a.mode == "cmu":
+        import sys
+
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from make_population_prior import WALKS
+
+        print(
+            "| walk | azimuth | view | Cm 3D | Cm 2D | ΔCm | torsion 3D | torsion 2D | error "
+            "| fitted azimuth | fit time, LM steps |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        sweep_cmu(a.walks or list(WALKS), a.azimuths, a.noise, a.prior,
+                  [k == "given" for k in a.known])
+        return
     if a.mode == "joints":
         print("| pattern | azimuth | torsion ratio | Cm | fitted azimuth | time, view |")
         print("|---|---|---|---|---|---|")

@@ -21,6 +21,7 @@ from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
 from .diagnostics import DegenerateView, SteadyWindow
 from .objective import make_prior
+from .population import POP_SIGMA, load_population, population_stats
 from .problem import FitData, FitOptions, FitResult, Prior
 from .solver import Run, solve_robust
 from .start import pad_data, pad_theta, setup_2d, setup_3d, starts_2d, to_jnp
@@ -145,7 +146,10 @@ def build_problem(
         starts = starts_2d(theta, info, azimuth_hint, fixed_azimuth=azimuth_deg)
     data, _, T_real, _ = pad_data(data, theta)
     starts = [pad_theta(s, data.B.shape[1]) for s in starts]
-    prior = make_prior(starts[0], opts.prior_weight, int(np.sum(data.w)) * traj.dim, view)
+    pop = None
+    if traj.dim == 2 and opts.population_prior:  # real walkers' flexible leaves
+        pop = population_stats(load_population()["walks"], exclude=opts.population_exclude)
+    prior = make_prior(starts[0], opts.prior_weight, int(np.sum(data.w)) * traj.dim, view, pop)
     return Problem(starts, to_jnp(data), prior, T_real, diags, window, n_all)
 
 
@@ -176,6 +180,24 @@ def _total_cost(run: Run, pb: Problem) -> float:
 
     pr = np.asarray(prior_residuals(to_jnp(run.theta), pb.prior))
     return run.cost + float(pr @ pr)
+
+
+def _population_refit(run: Run, pb: Problem, opts: FitOptions) -> tuple[Run, Problem]:
+    """The population prior at the data's own weight: its residuals are scaled from the
+    nominal :data:`~.population.POP_SIGMA` to this fit's residual SD (torso units, per
+    coordinate), and the fit refined from where it ended.  Exact data (a thesis walker,
+    sub-pixel noise) so hold the real walkers' leaves only loosely; real gait, which
+    the model follows less well, more firmly (empirical Bayes, one step)."""
+    if pb.prior.pop_coef is None:
+        return run, pb
+    wmask = np.repeat(np.asarray(pb.data.w).reshape(-1), pb.data.dim) > 0
+    r = np.asarray(run.residuals)[wmask]
+    sig = float(np.sqrt(np.mean(r**2))) if r.size else POP_SIGMA
+    f = min(max(sig, 1e-4), POP_SIGMA) / POP_SIGMA
+    coef = {k: v * f for k, v in pb.prior.pop_coef.items()}
+    pb = pb._replace(prior=eqx.tree_at(lambda p: p.pop_coef, pb.prior, coef))
+    r2 = solve_robust(run.theta, pb.data, pb.prior, opts, opts.robust)
+    return r2._replace(steps=run.steps + r2.steps), pb
 
 
 def _fix_view(run: Run, pb: Problem) -> Run:
@@ -258,6 +280,7 @@ def fit(
         elevation_deg=elevation_deg,
     )
     k_best, run = _multistart(pb, opts)
+    run, pb = _population_refit(run, pb, opts)
     run = _fix_view(run, pb)
     a = assess(run, pb.data, pb.T_real, traj.dim)
     pred = _predicted(run, pb)

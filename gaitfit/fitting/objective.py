@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .forward import predict
+from .population import POP_SIGMA
 from .problem import FitData, Prior
 
 __all__ = [
@@ -65,10 +66,19 @@ PRIOR_SD = {
 _PITCH = np.array([0.0, 0.0, 1.0])
 
 
-def make_prior(theta, weight: float, n_data: int, view=None) -> Prior:
+def make_prior(theta, weight: float, n_data: int, view=None, population=None) -> Prior:
     """The priors centred on the start ``theta`` (Table 3 limbs, measured proportions),
     weight ``weight * sqrt(n_data / 1000)`` so they stay weak as the data grow.
-    ``view`` (2D): :attr:`Prior.view`, a known camera (``None``: fitted)."""
+    ``view`` (2D): :attr:`Prior.view`, a known camera (``None``: fitted).
+    ``population`` (2D): ``{leaf: (mean, sd)}``
+    (:func:`gaitfit.fitting.population.population_stats`): those leaves of ``theta``
+    get the population prior, residual ``POP_SIGMA * (value - mean) / sd``, instead of
+    the mean-0 ridge of :data:`PRIOR_SD`."""
+    pop_mean = pop_coef = None
+    if population is not None:
+        keys = [k for k in population if k in theta]
+        pop_mean = {k: np.asarray(population[k][0], dtype=float) for k in keys}
+        pop_coef = {k: POP_SIGMA / np.asarray(population[k][1], dtype=float) for k in keys}
     limb_scale = np.ones_like(np.asarray(theta["limb"]))
     limb_scale[..., 3:] = 3.0  # higher harmonics held closer to Table 3
     return Prior(
@@ -84,6 +94,8 @@ def make_prior(theta, weight: float, n_data: int, view=None) -> Prior:
         log_s=np.asarray(theta["log_s"], dtype=float),
         log_h=np.asarray(theta["log_h"], dtype=float),
         view=None if view is None else np.asarray(view, dtype=float),
+        pop_mean=pop_mean,
+        pop_coef=pop_coef,
     )
 
 
@@ -95,10 +107,11 @@ def prior_residuals(theta, prior: Prior):
     r_head = (theta["head"] - prior.head) / sd["head"]
     r_osc = theta["osc"].reshape(-1) / sd["osc"]
     r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
+    pop = prior.pop_mean or {}
     r_flex = [
         theta[k].reshape(-1) / sd[k]
         for k in ("torso_q", "torso_h2", "axial", "seg_asym")
-        if k in theta
+        if k in theta and k not in pop
     ]
     r_flex += [theta[k][2:3] / sd["pitch"] for k in ("rot_s", "rot_h")]
     r_wid = jnp.stack(
@@ -108,6 +121,8 @@ def prior_residuals(theta, prior: Prior):
         ]
     )
     r = w * jnp.concatenate([r_limb.reshape(-1), r_seg, r_head, r_osc, r_tilt, r_wid, *r_flex])
+    r_pop = [((theta[k] - pop[k]) * prior.pop_coef[k]).reshape(-1) for k in sorted(pop)]
+    r = jnp.concatenate([r, *r_pop])
     if prior.view is not None and "az" in theta:
         v = prior.view
         r_view = v[:, 1] * (jnp.stack([theta["az"], theta["el"]]) - v[:, 0])
@@ -191,6 +206,8 @@ def add_prior(theta, prior: Prior, H, g):
     for k in ("rot_s", "rot_h"):
         coef[k] = w * _PITCH / sd["pitch"]
     mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}
+    for k in prior.pop_mean or {}:  # the population prior (2D), not scaled by w
+        coef[k], mean[k] = prior.pop_coef[k], prior.pop_mean[k]
     if prior.view is not None and "az" in theta:  # a known camera (2D)
         for i, k in enumerate(("az", "el")):
             coef[k], mean[k] = prior.view[i, 1] * jnp.ones_like(theta[k]), prior.view[i, 0]

@@ -52,6 +52,9 @@ class FitOptions:
         prior_weight: strength of the weak priors on limb/segment parameters.
         n_harmonics: limb Fourier harmonics fitted (<= 3).
         rtol, atol: the LM's relative step and relative cost-decrease tolerances.
+        population_prior: 2D fits: hold the flexible leaves near the real walkers'
+            (:mod:`gaitfit.fitting.population`); ``False``: the mean-0 ridge of 3D.
+        population_exclude: walk names left out of that prior (leave-one-out checks).
     """
 
     robust: bool = True
@@ -63,6 +66,8 @@ class FitOptions:
     n_harmonics: int = 3
     rtol: float = 1e-8
     atol: float = 1e-8
+    population_prior: bool = True
+    population_exclude: tuple[str, ...] = ()
 
 
 @dataclass
@@ -218,7 +223,10 @@ class Prior(eqx.Module):
     ``w`` and the means of the limb coefficients, segment lengths, head offset and
     widths (parameter units); ``limb_scale`` holds the higher harmonics closer.
     ``view`` (2D, or ``None``): a known camera, ``(2, 2)`` rows (azimuth, elevation) of
-    (value in deg, stiffness per deg; 0 = fitted), held by a stiff prior."""
+    (value in deg, stiffness per deg; 0 = fitted), held by a stiff prior.
+    ``pop_mean``, ``pop_coef`` (2D, or ``None``): the population prior of the flexible
+    leaves (:mod:`gaitfit.fitting.population`): per leaf its mean and the coefficient of
+    its residual ``coef * (value - mean)`` (not scaled by ``w``)."""
 
     w: np.ndarray
     limb: np.ndarray
@@ -228,6 +236,8 @@ class Prior(eqx.Module):
     log_s: np.ndarray
     log_h: np.ndarray
     view: np.ndarray | None = None
+    pop_mean: dict | None = None
+    pop_coef: dict | None = None
 
 
 def observed_joints(w) -> Joints:
