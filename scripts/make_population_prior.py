@@ -48,11 +48,15 @@ def build() -> dict:
     walks = {}
     for name in WALKS:
         walks[Path(name).stem] = walk_leaves(read_trajectory(d / name))
-        print(name, {k: np.round(walks[Path(name).stem][k], 2).tolist() for k in POP_KEYS[:1]},
-              flush=True)
+        print(
+            name,
+            {k: np.round(walks[Path(name).stem][k], 2).tolist() for k in POP_KEYS[:1]},
+            flush=True,
+        )
     return {
         "source": "CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu), "
-        + ", ".join(WALKS) + "; fitted by gaitfit.fitting.population.walk_leaves",
+        + ", ".join(WALKS)
+        + "; fitted by gaitfit.fitting.population.walk_leaves",
         "keys": list(POP_KEYS),
         "walks": walks,
     }

@@ -161,12 +161,12 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
 def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
     import dataclasses
 
+    from make_population_prior import data_dir  # scripts/ is on sys.path (main)
+
     from gaitfit.direct import direct_indices
     from gaitfit.fitting import FitOptions
     from gaitfit.io import read_trajectory
     from gaitfit.video.render import render_truth
-
-    from make_population_prior import data_dir  # scripts/ is on sys.path (main)
 
     d = data_dir()
     rows = []
@@ -186,9 +186,7 @@ def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
         opts = None
         if prior != "none":
             opts = FitOptions()
-            opts = dataclasses.replace(
-                opts, population_exclude=(stem,) if prior == "loo" else ()
-            )
+            opts = dataclasses.replace(opts, population_exclude=(stem,) if prior == "loo" else ())
         seen = set()
         for az in azimuths:
             truth = render_truth(t3, Camera(azimuth_deg=az, image_size=(640, 480)))
@@ -227,12 +225,17 @@ def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
                         f"{az:g}",
                         "given" if known else "fitted",
                         f"{ref_cm:.3f}",
-                        "withheld" if cm.get("value") is None
+                        "withheld"
+                        if cm.get("value") is None
                         else f"{cm['value']:.3f} ± {cm['stderr']:.3f}",
                         "" if cm.get("value") is None else f"{cm['value'] - ref_cm:+.3f}",
                         f"{ref_tr:.3f}",
-                        ("withheld" if tr.get("value") is None
-                         else f"{tr['value']:.3f} ± {tr['stderr']:.3f}") + note,
+                        (
+                            "withheld"
+                            if tr.get("value") is None
+                            else f"{tr['value']:.3f} ± {tr['stderr']:.3f}"
+                        )
+                        + note,
                         tr_err,
                         f"{res.extra['azimuth_deg']:.1f}",
                         f"{dt:.1f}s, {res.iterations} steps" + (" (compile)" if first else ""),
@@ -276,8 +279,9 @@ def main(argv=None):
             "| fitted azimuth | fit time, LM steps |"
         )
         print("|---|---|---|---|---|---|---|---|---|---|---|")
-        sweep_cmu(a.walks or list(WALKS), a.azimuths, a.noise, a.prior,
-                  [k == "given" for k in a.known])
+        sweep_cmu(
+            a.walks or list(WALKS), a.azimuths, a.noise, a.prior, [k == "given" for k in a.known]
+        )
         return
     if a.mode == "joints":
         print("| pattern | azimuth | torsion ratio | Cm | fitted azimuth | time, view |")

@@ -48,18 +48,19 @@ def test_leave_one_out_stats_are_the_floored_sample_moments_of_the_others():
         population_stats(walks, exclude=tuple(walks)[:-1])
 
 
-def _image_walk(az=45.0):
+def _image_walk(az=45.0, name="35_01.amc"):
     from gaitfit.io import read_trajectory
     from gaitfit.model.camera import Camera
     from gaitfit.video.render import render_truth
 
-    t3 = read_trajectory(CMU / "35_01.amc").canonical()
+    t3 = read_trajectory(CMU / name).canonical()
     t3 = Trajectory(
         positions=np.asarray(t3.positions)[::4], times=np.asarray(t3.times)[::4], fps=30.0,
         units=t3.units, coords=t3.coords,
     )  # fmt: skip
     truth = render_truth(t3, Camera(azimuth_deg=az, image_size=(640, 480)))
-    pos = np.asarray(truth.positions) + np.random.default_rng(0).normal(scale=0.5, size=np.shape(truth.positions))
+    pos = np.asarray(truth.positions, float)
+    pos = pos + np.random.default_rng(int(az)).normal(scale=0.5, size=pos.shape)
     img = Trajectory(positions=pos, times=t3.times, fps=30.0, units="px", coords="image")
     return t3, img
 
@@ -88,3 +89,21 @@ def test_the_file_is_reproduced_by_the_script_for_one_walk():
     old = load_population()["walks"]["35_01"]
     for k in POP_KEYS:
         np.testing.assert_allclose(new[k], old[k], atol=0.05)
+
+
+@needs_data
+def test_a_cmu_walk_at_45_deg_with_a_leave_one_out_prior():
+    """07_01 projected at 45 deg (0.5 px, 30 fps), the view given, the prior built
+    without 07_01: torsion within 15 % of the model-free 3D value, Cm within 0.01.
+    Before this change (the thesis model in 2D) the same fit was 25 % low
+    (docs/video_validation.md); the noise is the table's (seed = azimuth)."""
+    from gaitfit.direct import direct_indices
+    from gaitfit.fitting import fit
+
+    t3, img = _image_walk(45.0, "07_01.bvh")
+    ref = direct_indices(t3)
+    opts = dataclasses.replace(FitOptions(), population_exclude=("07_01",))
+    res = fit(img, azimuth_deg=45.0, elevation_deg=0.0, options=opts)
+    tr, cm = res.indices["torsion_ratio"]["value"], res.indices["cm"]["value"]
+    assert tr is not None and abs(tr / ref["torsion_ratio"]["value"] - 1.0) < 0.15
+    assert abs(cm - ref["cm"]["value"]) < 0.01
