@@ -185,7 +185,7 @@ def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
         stem = Path(name).stem
         opts = None
         if prior != "none":
-            opts = FitOptions()
+            opts = FitOptions(population_prior=True)
             opts = dataclasses.replace(opts, population_exclude=(stem,) if prior == "loo" else ())
         seen = set()
         for az in azimuths:

@@ -193,7 +193,10 @@ def _population_refit(run: Run, pb: Problem, opts: FitOptions) -> tuple[Run, Pro
     wmask = np.repeat(np.asarray(pb.data.w).reshape(-1), pb.data.dim) > 0
     r = np.asarray(run.residuals)[wmask]
     sig = float(np.sqrt(np.mean(r**2))) if r.size else POP_SIGMA
-    f = min(max(sig, 1e-4), POP_SIGMA) / POP_SIGMA
+    # floor: 0.15 POP_SIGMA (~0.5 px at 110 px per torso); below it (tracked thesis
+    # walkers, 0.2 px) the prior all but vanished and at 30 deg the hip yaw was lost
+    # to the free flexible terms (tests/video/test_video_fit.py, measured)
+    f = min(max(sig, 0.15 * POP_SIGMA), POP_SIGMA) / POP_SIGMA
     coef = {k: v * f for k, v in pb.prior.pop_coef.items()}
     pb = pb._replace(prior=eqx.tree_at(lambda p: p.pop_coef, pb.prior, coef))
     r2 = solve_robust(run.theta, pb.data, pb.prior, opts, opts.robust)

@@ -52,8 +52,10 @@ class FitOptions:
         prior_weight: strength of the weak priors on limb/segment parameters.
         n_harmonics: limb Fourier harmonics fitted (<= 3).
         rtol, atol: the LM's relative step and relative cost-decrease tolerances.
-        population_prior: 2D fits: hold the flexible leaves near the real walkers'
-            (:mod:`gaitfit.fitting.population`); ``False``: the mean-0 ridge of 3D.
+        population_prior: 2D fits: the flexible analysis model, its leaves held near
+            the real walkers' (:mod:`gaitfit.fitting.population`); ``False``
+            (default, for now): the thesis model in 2D.  Opt-in because it loses the
+            torsion at 30 deg through the tracker (tests/video/test_video_fit.py).
         population_exclude: walk names left out of that prior (leave-one-out checks).
     """
 
@@ -66,7 +68,7 @@ class FitOptions:
     n_harmonics: int = 3
     rtol: float = 1e-8
     atol: float = 1e-8
-    population_prior: bool = True
+    population_prior: bool = False
     population_exclude: tuple[str, ...] = ()
 
 

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -69,14 +68,14 @@ def _image_walk(az=45.0, name="35_01.amc"):
 def test_2d_fits_get_the_population_prior_and_3d_fits_do_not():
     t3, img = _image_walk()
     walks = load_population()["walks"]
-    loo = dataclasses.replace(FitOptions(), population_exclude=("35_01",))
+    loo = FitOptions(population_prior=True, population_exclude=("35_01",))
     pb = build_problem(img, options=loo)
     st = population_stats(walks, exclude=("35_01",))
     for k in POP_KEYS:
         assert k in pb.starts[0]  # the 2D fit uses the flexible model
         np.testing.assert_allclose(pb.prior.pop_mean[k], st[k][0])
-    off = build_problem(img, options=dataclasses.replace(FitOptions(), population_prior=False))
-    assert off.prior.pop_mean is None and "torso_q" in off.starts[0]
+    off = build_problem(img)  # the default (for now): the thesis model in 2D
+    assert off.prior.pop_mean is None and "torso_q" not in off.starts[0]
     assert build_problem(t3).prior.pop_mean is None  # 3D: the mean-0 ridge as before
 
 
@@ -102,7 +101,7 @@ def test_a_cmu_walk_at_45_deg_with_a_leave_one_out_prior():
 
     t3, img = _image_walk(45.0, "07_01.bvh")
     ref = direct_indices(t3)
-    opts = dataclasses.replace(FitOptions(), population_exclude=("07_01",))
+    opts = FitOptions(population_prior=True, population_exclude=("07_01",))
     res = fit(img, azimuth_deg=45.0, elevation_deg=0.0, options=opts)
     tr, cm = res.indices["torsion_ratio"]["value"], res.indices["cm"]["value"]
     assert tr is not None and abs(tr / ref["torsion_ratio"]["value"] - 1.0) < 0.15
