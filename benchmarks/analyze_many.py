@@ -32,17 +32,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this tree's gaitfit, also for the trials
-PATTERNS = (
-    "1.04-1.00",
-    "1.10-4.00",
-    "0.98-0.25",
-    "1.04-4.00",
-    "1.04-0.25",
-    "1.10-1.00",
-    "0.98-1.00",
-    "1.10-0.25",
-    "0.98-4.00",
-)
+from gaitfit.model.patterns import PATTERNS  # noqa: E402  (the nine Table 4 patterns)
+
 TARGET_S = 0.15
 
 
