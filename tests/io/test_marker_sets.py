@@ -308,6 +308,8 @@ def test_trc_rows_beyond_numframes_are_ignored_with_one_warning(opensim_trial, t
     lines[2] = "\t".join(vals)
     p = tmp_path / "fewer_declared.trc"
     p.write_text("\n".join(lines), encoding="utf-8")
-    with pytest.warns(GaitfitWarning, match="5 data rows and 2 filler rows of tabs after"):
-        got = read_trajectory(p)
+    # the filler warning, and the virtual joint centres' (re-emitted by the inner block)
+    with pytest.warns(GaitfitWarning, match="virtual joint centres"):
+        with pytest.warns(GaitfitWarning, match="5 data rows and 2 filler rows of tabs after"):
+            got = read_trajectory(p)
     assert got.n_frames == n - 5
