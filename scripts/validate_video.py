@@ -123,7 +123,16 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
     rows = []
     for path in paths:
         t3 = read_trajectory(path)
-        ref = direct_indices(t3)
+        try:
+            ref = direct_indices(t3)
+        except GaitfitError:  # e.g. 131_01: standing and stylised moves around the walk
+            # the 3D fit's own period and steady window, as `gaitfit analyze` uses them
+            res3 = fit(t3)
+            w = res3.extra.get("window") or (0, t3.n_frames)
+            part = Trajectory.from_array(
+                np.asarray(t3.positions)[w[0] : w[1]], fps=t3.fps, units=t3.units
+            )
+            ref = direct_indices(part, period_s=res3.indices["period_s"]["value"])
         ref_cm = ref["cm"]["value"] if isinstance(ref["cm"], dict) else ref["cm"]
         ref_tr = (
             ref["torsion_ratio"]["value"]
