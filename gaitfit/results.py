@@ -167,6 +167,7 @@ def result_json(result, input_name: str | None = None) -> dict:
     if result.dim == 2:
         d["fit"]["azimuth_deg"] = result.extra.get("azimuth_deg")
         d["fit"]["elevation_deg"] = result.extra.get("elevation_deg")
+        d["fit"]["model"] = result.extra.get("model_2d")
     d["warnings"] = warning_texts(result)
     return d
 

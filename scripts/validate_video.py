@@ -114,15 +114,24 @@ def sweep_joints(names, azimuths, noise_px, cycles, known):
     return rows
 
 
-def validate_video(paths, azimuths, noises, occlusions, known_modes):
+def validate_video(paths, azimuths, noises, occlusions, known_modes, stride=1, loo=True):
     from gaitfit.app.analyze import analyze_path
     from gaitfit.direct import direct_indices
+    from gaitfit.fitting import FitOptions
     from gaitfit.io import read_trajectory
     from gaitfit.video.render import render_video
 
     rows = []
     for path in paths:
         t3 = read_trajectory(path)
+        if stride > 1:  # a video's frame rate (120 Hz mocap -> 30 fps)
+            t3 = Trajectory(
+                positions=np.asarray(t3.positions)[::stride],
+                times=np.asarray(t3.times)[::stride],
+                fps=t3.fps / stride,
+                units=t3.units,
+                coords=t3.coords,
+            )
         try:
             ref = direct_indices(t3)
         except GaitfitError:  # e.g. 131_01: standing and stylised moves around the walk
@@ -139,6 +148,9 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
             if isinstance(ref["torsion_ratio"], dict)
             else ref["torsion_ratio"]
         )
+        # a leave-one-out population prior for the CMU walks in it (the shipped one
+        # contains each of them)
+        opts = FitOptions(population_exclude=(Path(path).stem,)) if loo else None
         for az in azimuths:
             for occ in occlusions:
                 for noise in noises:
@@ -150,7 +162,7 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
                             kw = {"azimuth_deg": az, "elevation_deg": 0.0} if known else {}
                             t0 = time.perf_counter()
                             try:
-                                r = analyze_path(vid, **kw)
+                                r = analyze_path(vid, options=opts, **kw)
                             except GaitfitError as e:
                                 rows.append((Path(path).name, az, occ, noise, known, str(e)))
                                 continue
@@ -169,11 +181,13 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes):
                                     f"{ref_tr:.3f}",
                                     "withheld" if tr is None else f"{tr:.3f} ± {se_tr:.3f}",
                                     "" if tr is None else f"{100 * (tr / ref_tr - 1):+.0f} %",
+                                    "" if cm is None else f"{cm - ref_cm:+.3f}",
                                     f"{r['fit']['azimuth_deg']:.1f}",
+                                    str(r["fit"].get("model")),
                                     f"{dt:.1f}s",
                                 )
                             )
-                            print(" | ".join(str(c) for c in rows[-1]), flush=True)
+                            print("| " + " | ".join(str(c) for c in rows[-1]) + " |", flush=True)
     return rows
 
 
@@ -350,6 +364,8 @@ def main(argv=None):
     v.add_argument("--noise", nargs="+", type=float, default=[0.0, 3.0])
     v.add_argument("--occlusion", nargs="+", default=["none", "depth"])
     v.add_argument("--known", nargs="+", default=["fitted", "given"])
+    v.add_argument("--stride", type=int, default=1, help="every n-th frame (4: 120 Hz -> 30 fps)")
+    v.add_argument("--prior", choices=["loo", "all"], default="loo")
     lb = sub.add_parser("labels")
     lb.add_argument("--templates", choices=["loo", "shipped", "thesis"], default="loo")
     lb.add_argument("--azimuths", nargs="+", type=float, default=[30, 45, 60])
@@ -391,10 +407,18 @@ def main(argv=None):
     else:
         print(
             "| file | azimuth | occlusion | noise | view | Cm 3D | Cm video | torsion 3D "
-            "| torsion video | error | fitted azimuth | time |"
+            "| torsion video | error | ΔCm | fitted azimuth | 2D model | time |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-        validate_video(a.paths, a.azimuths, a.noise, a.occlusion, [k == "given" for k in a.known])
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        validate_video(
+            a.paths,
+            a.azimuths,
+            a.noise,
+            a.occlusion,
+            [k == "given" for k in a.known],
+            stride=a.stride,
+            loo=a.prior == "loo",
+        )
 
 
 if __name__ == "__main__":

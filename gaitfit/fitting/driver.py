@@ -20,6 +20,7 @@ from ..core.bodyframe import estimate_period
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
 from .diagnostics import DegenerateView, SteadyWindow
+from .forward import FLEX_KEYS, with_flex
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
 from .problem import FitData, FitOptions, FitResult, Prior
@@ -147,7 +148,7 @@ def build_problem(
     data, _, T_real, _ = pad_data(data, theta)
     starts = [pad_theta(s, data.B.shape[1]) for s in starts]
     pop = None
-    if traj.dim == 2 and opts.population_prior:  # real walkers' flexible leaves
+    if traj.dim == 2 and opts.population_prior is True:  # real walkers' flexible leaves
         pop = population_stats(load_population()["walks"], exclude=opts.population_exclude)
     prior = make_prior(starts[0], opts.prior_weight, int(np.sum(data.w)) * traj.dim, view, pop)
     return Problem(starts, to_jnp(data), prior, T_real, diags, window, n_all)
@@ -201,6 +202,37 @@ def _population_refit(run: Run, pb: Problem, opts: FitOptions) -> tuple[Run, Pro
     pb = pb._replace(prior=eqx.tree_at(lambda p: p.pop_coef, pb.prior, coef))
     r2 = solve_robust(run.theta, pb.data, pb.prior, opts, opts.robust)
     return r2._replace(steps=run.steps + r2.steps), pb
+
+
+def _lag1(run: Run, pb: Problem) -> float:
+    """Lag-1 autocorrelation of the plain data residuals (per joint and axis, pooled;
+    clipped to [0, 0.95] as :func:`~.uncertainty.covariance` does)."""
+    R = np.asarray(run.residuals).reshape(pb.data.obs.shape)[: pb.T_real]
+    W = np.asarray(pb.data.w)[: pb.T_real] > 0
+    ok = W[1:] & W[:-1]
+    a, b = R[1:][ok], R[:-1][ok]
+    den = float(np.sum(b * b))
+    return float(np.clip(np.sum(a * b) / den, 0.0, 0.95)) if den > 0 else 0.0
+
+
+def flexible_wins(thesis: Run, flexible: Run, pb: Problem) -> bool:
+    """Whether the flexible analysis model (population prior) is kept for a 2D image.
+
+    Two tests, both needed: the thesis model's residuals are correlated in time (lag-1
+    r > 0.5, the :class:`~.diagnostics.CorrelatedResiduals` threshold: the model does
+    not follow the walker), and the flexible model's data misfit is lower by more than
+    its extra leaves cost (Akaike: ``n log(RSS_flex / RSS_thesis) + 2 p_extra < 0``).
+    Measured (``docs/video_validation.md``): thesis walkers through the tracker leave
+    white residuals (r 0.0; the flexible model's RSS 0.96-0.99 of the thesis model's),
+    exact projections of the CMU walks r 0.74-0.86 (RSS 0.74-0.94); on the thesis
+    walkers at 30 deg the population prior, which one view cannot overrule, had biased
+    Cm by 0.02 (0.503 for 0.524)."""
+    rho = _lag1(thesis, pb)
+    if rho <= 0.5 or not (flexible.cost > 0 and thesis.cost > 0):
+        return False
+    n = int(np.sum(np.asarray(pb.data.w)[: pb.T_real] > 0)) * pb.data.dim
+    p_extra = sum(int(np.size(flexible.theta[k])) for k in FLEX_KEYS if k in flexible.theta)
+    return n * math.log(flexible.cost / thesis.cost) + 2.0 * p_extra < 0.0
 
 
 def _fix_view(run: Run, pb: Problem) -> Run:
@@ -284,8 +316,31 @@ def fit(
     )
     k_best, run = _multistart(pb, opts)
     run, pb = _population_refit(run, pb, opts)
+    model_2d = None
+    if traj.dim == 2 and opts.population_prior == "auto":
+        flex_opts = dataclasses.replace(opts, population_prior=True)
+        pb_f = build_problem(
+            traj,
+            joints=joints,
+            period_s=period_s,
+            up=up,
+            azimuth_hint=azimuth_hint,
+            options=flex_opts,
+            azimuth_deg=azimuth_deg,
+            elevation_deg=elevation_deg,
+        )
+        # its own multi-start plus the thesis model's answer as one more start
+        pb_f = pb_f._replace(starts=[*pb_f.starts, with_flex(run.theta)])
+        _, run_f = _multistart(pb_f, opts)
+        run_f, pb_f = _population_refit(run_f._replace(steps=run.steps + run_f.steps), pb_f, opts)
+        model_2d = "thesis"
+        if flexible_wins(run, run_f, pb):
+            run, pb, model_2d = run_f, pb_f, "flexible"
     run = _fix_view(run, pb)
-    a = assess(run, pb.data, pb.T_real, traj.dim)
+    # the flexible 2D model's leaves are held by the population prior: a posterior
+    # covariance (uncertainty.covariance)
+    flex2 = traj.dim == 2 and pb.prior.pop_coef is not None
+    a = assess(run, pb.data, pb.T_real, traj.dim, prior=pb.prior if flex2 else None)
     pred = _predicted(run, pb)
     extra = {**a.extra, "start": k_best}
     indices, diags = a.indices, list(a.diagnostics)
@@ -296,6 +351,7 @@ def fit(
         extra["azimuth_deg"] = az
         extra["elevation_deg"] = float(run.theta["el"])
         extra["view_fixed"] = pb.prior.view is not None
+        extra["model_2d"] = model_2d or ("flexible" if opts.population_prior else "thesis")
         indices, diags = _degenerate(az, indices, diags)
         if indices is not a.indices:  # the values withheld, for validation scripts
             extra["withheld"] = {"torsion_ratio": a.indices["torsion_ratio"]}

@@ -52,10 +52,15 @@ class FitOptions:
         prior_weight: strength of the weak priors on limb/segment parameters.
         n_harmonics: limb Fourier harmonics fitted (<= 3).
         rtol, atol: the LM's relative step and relative cost-decrease tolerances.
-        population_prior: 2D fits: the flexible analysis model, its leaves held near
-            the real walkers' (:mod:`gaitfit.fitting.population`); ``False``
-            (default, for now): the thesis model in 2D.  Opt-in because it loses the
-            torsion at 30 deg through the tracker (tests/video/test_video_fit.py).
+        population_prior: 2D fits: ``True``: the flexible analysis model, its leaves
+            held near the real walkers' (:mod:`gaitfit.fitting.population`);
+            ``False``: the thesis model in 2D; ``"auto"`` (default): the thesis model
+            first, then the flexible one from its answer, kept where it explains the
+            image better than its extra leaves cost (:func:`gaitfit.fitting.driver.
+            flexible_wins`).  On the thesis's own walkers the population prior, which
+            no image can overrule from one view, biased Cm by up to 0.02 (tracked at 30
+            deg); on real walkers it takes the torsion ratio from -20..-40 % to within
+            15 % (``docs/video_validation.md``).
         population_exclude: walk names left out of that prior (leave-one-out checks).
     """
 
@@ -68,7 +73,7 @@ class FitOptions:
     n_harmonics: int = 3
     rtol: float = 1e-8
     atol: float = 1e-8
-    population_prior: bool = False
+    population_prior: bool | str = "auto"
     population_exclude: tuple[str, ...] = ()
 
 

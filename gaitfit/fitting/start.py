@@ -515,7 +515,7 @@ def setup_2d(traj, joints, period_s, opts: FitOptions, azimuth_hint=None):
     del theta["tilt"]
     # the flexible analysis model (issue 14), its leaves held by the population prior
     # of real walkers (:mod:`.population`, :func:`~.objective.make_prior`)
-    if opts.population_prior:
+    if opts.population_prior is True:
         theta = with_flex(theta)
     data = _fit_data(pos, valid, times, B, L0, np.eye(3))
     theta["phase"] = (phase + times[0] / period) % 1.0

@@ -28,6 +28,7 @@ from . import diagnostics as dg
 from .forward import walker_of
 from .lines import heading_projector, line_amplitudes_and_grad
 from .normal import frame_scores
+from .objective import add_prior
 from .problem import FitData
 
 __all__ = [
@@ -59,7 +60,7 @@ def newey_west(S: np.ndarray, lags: int) -> np.ndarray:
     return om
 
 
-def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
+def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None, prior_h=None):
     """Covariance of the flat parameters from the data-only Gauss-Newton matrix ``Hd``
     and the plain residuals ``r``.  Returns ``(cov, flat, rho, sigma, active)``: the
     lag-1 autocorrelation ``rho`` (clipped to [0, 0.95]), the residual SD ``sigma``
@@ -80,6 +81,15 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
     the same index covariance: the phase's own diagonal is raised to the largest one
     (without this, the near-null direction's 1e14-sized variance leaked into the yaws'
     stderr through rounding: 07_01's shoulder yaw 4.5 +- 3.2 deg against +- 0.4).
+
+    ``prior_h`` (flat, the priors' Gauss-Newton diagonal ``c^2`` of
+    :func:`~.objective.add_prior`; 2D fits): the posterior covariance
+    ``s^2 k (Hd + k prior_h)^-1``: the data's information deflated by the lag-1
+    inflation ``k``, the priors' not, over the parameters some datum depends on.  In 2D the flexible leaves are
+    held by the population prior of real walkers, not by the image (a single view
+    trades them against the yaws and widths): data-only, their near-null directions
+    swamped Cm and the torsion ratio (thesis walker 1.10-4.00 tracked at 30 deg: Cm
+    stderr 0.05, torsion withheld), with the prior they carry the real walkers' spread.
     """
     flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
     Hd = np.asarray(Hd)
@@ -103,6 +113,8 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None):
     rho = float(np.clip(num / den, 0.0, 0.95)) if den > 0 else 0.0
     infl = (1 + rho) / (1 - rho)
     JTJ = Hd[np.ix_(active, active)].copy()
+    if prior_h is not None:
+        JTJ[np.diag_indices_from(JTJ)] += np.asarray(prior_h, float)[active] * infl
     if "torso_q" in th:  # the flexible model: fix the phase gauge (see below)
         offs = np.cumsum([0] + [int(np.size(th[k])) for k in sorted(th)])
         i_ph = int(offs[sorted(th).index("phase")])
@@ -287,6 +299,20 @@ def fitted_walker(th):
     )
 
 
+def _conditional_se(g, cov, th, keys) -> float:
+    """Stderr of the index with gradient ``g`` (flat parameters) when the leaves
+    ``keys`` of ``th`` are held at their values: ``g' (C - C_.v C_vv^-1 C_v.) g``."""
+    names = sorted(th)
+    offs = np.cumsum([0] + [int(np.size(th[k])) for k in names])
+    v = [int(offs[names.index(k)]) for k in keys if k in th]
+    v = [i for i in v if cov[i, i] > 0]
+    c = cov
+    if v:
+        Cvv = cov[np.ix_(v, v)]
+        c = cov - cov[:, v] @ np.linalg.solve(Cvv, cov[v, :])
+    return float(np.sqrt(max(float(g @ c @ g), 0.0)))
+
+
 class Assessment(NamedTuple):
     """What :func:`assess` finds: ``indices`` (result-JSON shape), the ``diagnostics``
     (in order), the parameter covariance, ``extra`` (see :class:`~.problem.FitResult`)
@@ -299,14 +325,23 @@ class Assessment(NamedTuple):
     walker: object
 
 
-def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -> Assessment:
+def assess(
+    run, data: FitData, T_real: int, dim: int, hac: bool | None = None, prior=None
+) -> Assessment:
     """Covariance, indices with stderr and the identifiability flags of a finished
     :class:`~.solver.Run`.  ``hac`` (default: for 3D data): the HAC covariance
-    (:func:`covariance`); the 2D fits keep the inflated one."""
+    (:func:`covariance`); the 2D fits keep the inflated one.  ``prior``
+    (:class:`~.problem.Prior`, 2D): the covariance is the posterior one (the priors'
+    information added; :func:`covariance`)."""
     hac = dim == 3 if hac is None else hac
     th, r, J = run.theta, run.residuals, run.H_data
     scores = _scores(jax.tree.map(jnp.asarray, th), data) if hac else None
-    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores)
+    prior_h = None
+    if prior is not None:
+        thj = jax.tree.map(jnp.asarray, th)
+        H0 = jnp.zeros((J.shape[0], J.shape[0]))
+        prior_h = np.diag(np.asarray(add_prior(thj, prior, H0, jnp.zeros(J.shape[0]))[0]))
+    cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores, prior_h)
     lines = None
     if dim == 3:
         B, t = np.asarray(data.B)[:T_real], np.asarray(data.t)[:T_real]
@@ -341,16 +376,14 @@ def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -
         g_logit[int(nz[0])], g_logit[int(nz[-1])] = 1.0, -1.0
     se_logit = float(np.sqrt(max(g_logit @ cov @ g_logit, 0.0)))
     cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05 or se_logit > 0.25
-    rs_y, rh_y = float(vals["rot_s"][1]), float(vals["rot_h"][1])
-    if dim == 3:  # HAC stderrs: null only what the data cannot determine at all (the
-        # hip yaw not resolved from zero leaves the ratio undefined); else value +- stderr
-        tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6 or se_rh[1] > rh_y
-    else:
-        tr_null = (
-            not np.isfinite(se["torsion_ratio"])
-            or se["torsion_ratio"] > 0.5 * float(vals["torsion_ratio"])
-            or rh_y < 1e-6
-        )
+    rh_y = float(vals["rot_h"][1])
+    # null only what the data cannot determine at all: the hip yaw not resolved from
+    # zero leaves the ratio undefined; otherwise value +- stderr (issue 13 item 4: a
+    # ratio of 0.24 +- 0.18 is information).  In 2D the hip yaw is judged with the view
+    # held (conditional stderr): an unknown azimuth scales both yaws alike (their image
+    # motion is ~ yaw * sin(azimuth)), which leaves their ratio determined
+    se_rh_y = se_rh[1] if dim == 3 else _conditional_se(jac[8], cov, th, ("az", "el"))
+    tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6 or se_rh_y > rh_y
     shr_null = (
         not np.isfinite(se["shoulder_hip_ratio"])
         or se["shoulder_hip_ratio"] > 0.25
@@ -410,9 +443,7 @@ def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -
             for i, ax in enumerate("xyz")
         }
 
-    yaw_s_null = dim != 3 and se_rs[1] > max(2.0, abs(rs_y))
-    yaw_h_null = dim != 3 and se_rh[1] > max(2.0, abs(rh_y))
-    hip_null = "xyz" if hips else ("y" if yaw_h_null else "") + ("z" if pitch else "")
+    hip_null = "xyz" if hips else ("z" if pitch else "")
     indices = {
         "cm": index_entry(vals["cm"], se["cm"], null=cm_null),
         "torsion_ratio": index_entry(vals["torsion_ratio"], se["torsion_ratio"], null=tr_null),
@@ -421,9 +452,7 @@ def assess(run, data: FitData, T_real: int, dim: int, hac: bool | None = None) -
         ),
         "period_s": index_entry(vals["period_s"], se["period_s"]),
         "cutting_torsion_deg": index_entry(cutting, None, null=cm_null and tr_null),
-        "shoulder_rotation_deg": rot_entry(
-            vals["rot_s"], se_rs, ("y" if yaw_s_null else "") + ("z" if s_pitch else "")
-        ),
+        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, "z" if s_pitch else ""),
         "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, hip_null),
     }
     extra = {

@@ -74,7 +74,7 @@ def test_2d_fits_get_the_population_prior_and_3d_fits_do_not():
     for k in POP_KEYS:
         assert k in pb.starts[0]  # the 2D fit uses the flexible model
         np.testing.assert_allclose(pb.prior.pop_mean[k], st[k][0])
-    off = build_problem(img)  # the default (for now): the thesis model in 2D
+    off = build_problem(img)  # the default ("auto") prepares the thesis model first
     assert off.prior.pop_mean is None and "torso_q" not in off.starts[0]
     assert build_problem(t3).prior.pop_mean is None  # 3D: the mean-0 ridge as before
 
