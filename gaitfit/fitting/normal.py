@@ -17,10 +17,19 @@ import numpy as np
 
 from ..model.kinematics import ALL_JOINTS
 from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
-from .objective import add_prior, weighted_residuals
+from .objective import prior_terms, weighted_residuals
 from .problem import Z3, FitData, Prior, ZLayout, joint_selection, z_layout
 
-__all__ = ["param_groups", "grouped_normal_matrix", "frame_scores", "normal_equations"]
+__all__ = [
+    "param_groups",
+    "grouped_normal_matrix",
+    "frame_scores",
+    "group_order",
+    "reduced_normal_equations",
+    "expand_residuals",
+    "expand_matrix",
+    "normal_equations",
+]
 
 _D2R = np.pi / 180.0
 Z = ZLayout
@@ -210,27 +219,77 @@ def frame_scores(theta, data: FitData, delta=0.0):
     return S[:, pos]
 
 
+def group_order(theta, data: FitData):
+    """Static ``(pos, n_live)``: :func:`param_groups`'s ``pos`` for the fitted joints
+    (``pos[i]``: the position in group order of parameter ``i`` in ``ravel_pytree``
+    order) and the number of parameters that move a fitted joint (the first ``n_live``
+    in group order; the rest have zero data rows in ``J``, only their priors)."""
+    _, _, zlive = joint_selection(data)
+    groups, pos = param_groups(theta, data, zlive)
+    return pos, sum(len(z) * b.shape[1] for z, _, b in groups)
+
+
+def reduced_normal_equations(theta, data: FitData, prior: Prior, delta):
+    """The normal equations in group order (:func:`group_order`), the parameters that
+    move no fitted joint apart: their rows and columns of ``H`` are the priors'
+    diagonal only, so the LM solves the live block and divides for the rest
+    (torso-only fits: 61 of 131 parameters live).
+
+    Returns ``(r, cost, g, H, H_data, h_dead)``: the (robust) residuals of the fitted
+    joints only (flat, ``(T, len(joints), D)``; :func:`expand_residuals`), the total
+    cost, the gradient (P,) in group order, the live block of ``J^T J`` with the priors
+    and of its data-only part (``n_live`` square), and the dead parameters' diagonal
+    ``c^2`` (``P - n_live``).  The same numbers as :func:`normal_equations`, rearranged.
+    """
+    r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
+    n = Jx.shape[0]
+    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
+    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    groups, pos = param_groups(theta, data, zlive)
+    Hg, gg = grouped_normal_matrix(groups, Mz, gz)
+    nl, n_dead = gg.shape[0], pos.size - gg.shape[0]
+    c, pr = prior_terms(theta, prior)  # ravel order
+    order = np.argsort(pos)  # group position -> ravel index
+    cg, prg = c[order], pr[order]
+    cc = cg * cg
+    H = Hg + jnp.diag(cc[:nl])
+    g = jnp.pad(gg, (0, n_dead)) + cg * prg
+    cost = jnp.sum(r**2) + jnp.sum(pr**2)
+    return r, cost, g, H, Hg, cc[nl:]
+
+
+def expand_residuals(r, data: FitData):
+    """The fitted joints' residuals (flat) as the flat residuals of all 13 joints (the
+    others have no data: zero)."""
+    joints, _, _ = joint_selection(data)
+    if len(joints) == len(ALL_JOINTS):
+        return r
+    ji = np.asarray(joints)
+    shape = data.obs.shape
+    out = jnp.zeros(shape, r.dtype).at[:, ji].set(r.reshape(shape[0], len(ji), shape[2]))
+    return out.reshape(-1)
+
+
+def expand_matrix(H_live, pos, h_dead=None):
+    """A live block in group order (and the dead parameters' diagonal ``h_dead``, else
+    zero) as the full ``P x P`` matrix in ``ravel_pytree`` order."""
+    n_dead = pos.size - H_live.shape[0]
+    H = jnp.pad(H_live, ((0, n_dead), (0, n_dead)))
+    if h_dead is not None and n_dead:
+        i = np.arange(H_live.shape[0], pos.size)
+        H = H.at[i, i].set(h_dead)
+    return H[pos][:, pos]
+
+
 def normal_equations(theta, data: FitData, prior: Prior, delta):
     """Residuals and the Gauss-Newton normal equations at ``theta``.
 
     Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals (flat, all 13
     joints), the total cost (data + priors), the gradient ``J^T r``, the Gauss-Newton
     matrix ``J^T J`` and its data-only part (for the covariance), all in ``ravel_pytree``
-    order of ``theta``.
+    order of ``theta`` (:func:`reduced_normal_equations`, expanded).
     """
-    r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
-    n = Jx.shape[0]
-    ji = np.asarray(joints)
-    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
-    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
-    groups, pos = param_groups(theta, data, zlive)
-    Hg, gg = grouped_normal_matrix(groups, Mz, gz)
-    n_dead = pos.size - gg.shape[0]  # parameters that move no fitted joint: zero rows
-    Hg, gg = jnp.pad(Hg, ((0, n_dead), (0, n_dead))), jnp.pad(gg, (0, n_dead))
-    H_data, g = Hg[pos][:, pos], gg[pos]
-    if len(joints) < len(ALL_JOINTS):  # the other joints have no data: zero residuals
-        r = jnp.zeros(data.obs.shape, r.dtype).at[:, ji].set(r.reshape(yshape))
-        r = r.reshape(-1)
-    H, g, pr = add_prior(theta, prior, H_data, g)
-    cost = jnp.sum(r**2) + jnp.sum(pr**2)
-    return r, cost, g, H, H_data
+    r, cost, g, H, Hd, h_dead = reduced_normal_equations(theta, data, prior, delta)
+    pos, _ = group_order(theta, data)
+    r = expand_residuals(r, data)
+    return r, cost, g[pos], expand_matrix(H, pos, h_dead), expand_matrix(Hd, pos)

@@ -31,6 +31,7 @@ __all__ = [
     "residuals",
     "weighted_residuals",
     "add_prior",
+    "prior_terms",
 ]
 
 #: prior standard deviations (parameter units; scaled by ``prior.w``), shared by
@@ -189,11 +190,12 @@ def weighted_residuals(y, obs, w, unit, delta):
     return jnp.where(robust, rr, r), row
 
 
-def add_prior(theta, prior: Prior, H, g):
-    """Add the weak priors' Gauss-Newton terms.  Each prior residual of
-    :func:`prior_residuals` is ``c * (param - mean)`` for one parameter (and each
-    parameter has at most one), so ``Jp`` is the diagonal ``c``: written down per leaf
-    in ravel order (no Jacobian is formed).  Returns ``(H, g, residuals)``."""
+def prior_terms(theta, prior: Prior):
+    """The weak priors' coefficients and residuals ``(c, pr)`` (flat, ``ravel_pytree``
+    order of ``theta``).  Each prior residual of :func:`prior_residuals` is
+    ``c * (param - mean)`` for one parameter (and each parameter has at most one), so
+    the priors' Jacobian is the diagonal ``c`` (0 for a parameter without a prior):
+    written down per leaf (no Jacobian is formed)."""
     w, sd = prior.w, PRIOR_SD
     coef = {"limb": w * prior.limb_scale / sd["limb"]}
     for k in (
@@ -230,5 +232,11 @@ def add_prior(theta, prior: Prior, H, g):
             m = jnp.reshape(mean[k], -1) if k in mean else 0.0
             c_all.append(c)
             r_all.append(c * (v - m))
-    c, pr = jnp.concatenate(c_all), jnp.concatenate(r_all)
+    return jnp.concatenate(c_all), jnp.concatenate(r_all)
+
+
+def add_prior(theta, prior: Prior, H, g):
+    """Add the weak priors' Gauss-Newton terms (:func:`prior_terms`: ``H + diag(c^2)``,
+    ``g + c * pr``).  Returns ``(H, g, residuals)``."""
+    c, pr = prior_terms(theta, prior)
     return H + jnp.diag(c * c), g + c * pr, pr

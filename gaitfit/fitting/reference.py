@@ -14,9 +14,9 @@ import jax.numpy as jnp
 from jax.flatten_util import ravel_pytree
 
 from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
-from .normal import normal_equations
+from .normal import group_order, reduced_normal_equations
 from .objective import prior_residuals, weighted_residuals
-from .problem import Z2, Z3, FitData, Prior, ZLayout
+from .problem import Z2, Z3, FitData, Prior, ZLayout, joint_selection
 from .solver import lm_init, lm_step
 
 __all__ = ["predict_and_jac", "normal_equations_dense", "lm_many"]
@@ -131,7 +131,9 @@ def lm_many(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol, l
     x0s = jax.vmap(lambda th: ravel_pytree(th)[0])(theta0)
     _, unravel = ravel_pytree(jax.tree.map(lambda a: a[0], theta0))
     n, p = x0s.shape
-    n_d = data.obs[0].size
+    d0 = jax.tree.map(lambda a: a[0], data)
+    pos, n_live = group_order(jax.tree.map(lambda a: a[0], theta0), d0)  # static
+    n_r = d0.obs.shape[0] * len(joint_selection(d0)[0]) * d0.obs.shape[2]
     lanes = min(int(lanes), n)
 
     def take(tree, idx):
@@ -143,7 +145,7 @@ def lm_many(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol, l
         )
 
     idx0 = jnp.arange(lanes)
-    S = jax.vmap(lambda x: lm_init(x, n_d))(x0s[idx0])
+    S = jax.vmap(lambda x: lm_init(x, n_r, n_live))(x0s[idx0])
     carry = (
         S,
         idx0,
@@ -158,7 +160,10 @@ def lm_many(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol, l
     )
 
     def step_one(s, d, pr):
-        return lm_step(s, lambda x: normal_equations(unravel(x), d, pr, delta), rtol, atol)
+        def ne(x):
+            return reduced_normal_equations(unravel(x), d, pr, delta)
+
+        return lm_step(s, ne, pos, rtol, atol)
 
     def body(c):
         S, idx, d, pr, active, nxt, out_x, out_it, out_ok, out_cost = c
@@ -172,7 +177,7 @@ def lm_many(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol, l
         new = nxt + jnp.cumsum(fin) - 1
         load = fin & (new < n)
         gi = jnp.clip(new, 0, n - 1)
-        S = where(load, jax.vmap(lambda x: lm_init(x, n_d))(x0s[gi]), S)
+        S = where(load, jax.vmap(lambda x: lm_init(x, n_r, n_live))(x0s[gi]), S)
         d = where(load, take(data, gi), d)
         pr = where(load, take(prior, gi), pr)
         idx = jnp.where(load, new, idx)

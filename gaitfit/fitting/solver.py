@@ -21,9 +21,15 @@ import numpy as np
 import optimistix as optx
 from jax.flatten_util import ravel_pytree
 
-from .normal import normal_equations
+from .normal import (
+    expand_matrix,
+    expand_residuals,
+    group_order,
+    normal_equations,
+    reduced_normal_equations,
+)
 from .objective import residuals, unrobust
-from .problem import FitData, FitOptions, Prior
+from .problem import FitData, FitOptions, Prior, joint_selection
 
 __all__ = [
     "LAMBDA0",
@@ -62,18 +68,23 @@ STAT_TOL = 1e-2
 
 
 class LMState(NamedTuple):
-    """Levenberg-Marquardt state at the accepted point ``x`` (flat parameters).
+    """Levenberg-Marquardt state at the accepted point ``x`` (flat parameters, in
+    ``ravel_pytree`` order), the normal equations in group order
+    (:func:`~.normal.reduced_normal_equations`: the ``n_live`` parameters that move a
+    fitted joint, then the others, which only their priors hold).
 
-    ``r``: its data residuals; ``g``, ``H``, ``H_data``: gradient, Gauss-Newton matrix
-    and its data-only part; ``cost``: total cost; ``lam``, ``nu``: Nielsen's damping and
-    its growth factor; ``step``: iterations done (the first evaluates ``x0``); ``done``:
-    a stopping rule fired."""
+    ``r``: the fitted joints' data residuals; ``g``: gradient (group order); ``H``,
+    ``H_data``: the live block of the Gauss-Newton matrix and of its data-only part;
+    ``h_dead``: the other parameters' (diagonal) Gauss-Newton terms; ``cost``: total
+    cost; ``lam``, ``nu``: Nielsen's damping and its growth factor; ``step``: iterations
+    done (the first evaluates ``x0``); ``done``: a stopping rule fired."""
 
     x: jax.Array
     r: jax.Array
     g: jax.Array
     H: jax.Array
     H_data: jax.Array
+    h_dead: jax.Array
     cost: jax.Array
     lam: jax.Array
     nu: jax.Array
@@ -97,16 +108,18 @@ class Solution(NamedTuple):
         return self.result == RESULTS.successful
 
 
-def lm_init(x0, n_data: int) -> LMState:
-    """The state before the first (zero) step at ``x0``."""
+def lm_init(x0, n_res: int, n_live: int) -> LMState:
+    """The state before the first (zero) step at ``x0`` (``n_res`` fitted residuals,
+    ``n_live`` live parameters)."""
     p = x0.shape[0]
-    zeros_pp = jnp.zeros((p, p), x0.dtype)
+    zeros_ll = jnp.zeros((n_live, n_live), x0.dtype)
     return LMState(
         x=x0,
-        r=jnp.zeros(n_data, x0.dtype),
+        r=jnp.zeros(n_res, x0.dtype),
         g=jnp.zeros(p, x0.dtype),
-        H=zeros_pp,
-        H_data=zeros_pp,
+        H=zeros_ll,
+        H_data=zeros_ll,
+        h_dead=jnp.zeros(p - n_live, x0.dtype),
         cost=jnp.asarray(jnp.inf, x0.dtype),
         lam=jnp.asarray(LAMBDA0, x0.dtype),
         nu=jnp.asarray(2.0, x0.dtype),
@@ -115,20 +128,32 @@ def lm_init(x0, n_data: int) -> LMState:
     )
 
 
-def lm_step(s: LMState, ne, rtol, atol) -> LMState:
+def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
     """One Levenberg-Marquardt iteration (Nielsen's damping update) on the state ``s``;
-    ``ne(x)`` returns :func:`~.normal.normal_equations` at the flat point ``x``.
+    ``ne(x)`` returns :func:`~.normal.reduced_normal_equations` at the flat point ``x``
+    and ``pos`` (static) is :func:`~.normal.group_order`'s.
+
+    The damped system ``(H + lam diag(H)) step = -g`` is block diagonal (the live
+    block, then the dead parameters' diagonal): a Cholesky solve of the live block and
+    a division for the rest, the same step as a solve of the whole.
 
     Stops (``done``) on a relative step below ``rtol``, a relative cost decrease below
     ``atol``, a step below :data:`STAT_TOL` standard errors, or a damping above 1e16
     (no descent left at working precision)."""
-    d = jnp.maximum(jnp.diag(s.H), 1e-12 * jnp.max(jnp.diag(s.H)) + 1e-300)
-    L = jnp.linalg.cholesky(s.H + s.lam * jnp.diag(d))
-    step = -jax.scipy.linalg.cho_solve((L, True), s.g)
-    step = jnp.where(jnp.all(jnp.isfinite(step)), step, jnp.zeros_like(step))
+    nl = s.H.shape[0]
+    dg = jnp.concatenate([jnp.diag(s.H), s.h_dead])
+    d = jnp.maximum(dg, 1e-12 * jnp.max(dg) + 1e-300)
+    L = jnp.linalg.cholesky(s.H + s.lam * jnp.diag(d[:nl]))
+    step_live = -jax.scipy.linalg.cho_solve((L, True), s.g[:nl])
+    l_dead = jnp.sqrt(s.h_dead + s.lam * d[nl:])  # the 1 x 1 Cholesky factors
+    step_g = jnp.concatenate([step_live, -(s.g[nl:] / l_dead) / l_dead])
+    step_g = jnp.where(jnp.all(jnp.isfinite(step_g)), step_g, jnp.zeros_like(step_g))
+    step = step_g[pos]  # ravel order
     x_new = s.x + step
-    r_new, cost_new, g_new, H_new, Hd_new = ne(x_new)
-    pred = -(2.0 * step @ s.g + step @ (s.H @ step))
+    r_new, cost_new, g_new, H_new, Hd_new, hd_new = ne(x_new)
+    sl, sd = step_g[:nl], step_g[nl:]
+    sHs = sl @ (s.H @ sl) + sd @ (s.h_dead * sd)  # step^T H step
+    pred = -(2.0 * step_g @ s.g + sHs)
     rho = (s.cost - cost_new) / jnp.maximum(pred, 1e-300)
     ok = jnp.isfinite(cost_new) & (cost_new < s.cost)
     lam_new = jnp.where(
@@ -141,7 +166,7 @@ def lm_step(s: LMState, ne, rtol, atol) -> LMState:
     # lam diag(H): trusted only while the damping is small against the weak directions
     n_res = jnp.sum(s.r != 0)
     sigma2 = s.cost / jnp.maximum(n_res - x_new.shape[0], 1)
-    small_offset = ok & (s.lam <= 1e-3) & (step @ (s.H @ step) <= STAT_TOL**2 * sigma2)
+    small_offset = ok & (s.lam <= 1e-3) & (sHs <= STAT_TOL**2 * sigma2)
     done = (s.step > 0) & (small_step | small_gain | small_offset | (lam_new > 1e16))
     lam_new = jnp.where(s.step == 0, s.lam, lam_new)
 
@@ -154,6 +179,7 @@ def lm_step(s: LMState, ne, rtol, atol) -> LMState:
         g=pick(g_new, s.g),
         H=pick(H_new, s.H),
         H_data=pick(Hd_new, s.H_data),
+        h_dead=pick(hd_new, s.h_dead),
         cost=pick(cost_new, s.cost),
         lam=lam_new,
         nu=nu_new,
@@ -169,7 +195,10 @@ def result_of(done) -> RESULTS:
 
 @jax.jit
 def lm(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol) -> Solution:
-    """Levenberg-Marquardt from ``theta0`` on :func:`~.normal.normal_equations`.
+    """Levenberg-Marquardt from ``theta0`` on the normal equations
+    (:func:`~.normal.reduced_normal_equations`: the parameters that move no fitted
+    joint are solved apart, by a division; their steps, and the results, are those of
+    a solve of the whole :func:`~.normal.normal_equations`).
 
     Every trial point is evaluated with its normal equations (one traced evaluation in
     the loop body keeps the compile short; a rejected step wastes one Jacobian).  The
@@ -177,15 +206,20 @@ def lm(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol) -> Sol
     (``delta``: pseudo-Huber scale, 0 = least squares).
     """
     x0, unravel = ravel_pytree(theta0)
+    pos, n_live = group_order(theta0, data)  # static
 
     def ne(x):
-        return normal_equations(unravel(x), data, prior, delta)
+        return reduced_normal_equations(unravel(x), data, prior, delta)
 
     def cond(s):
         return (s.step < max_steps) & (~s.done)
 
-    s = jax.lax.while_loop(cond, lambda s: lm_step(s, ne, rtol, atol), lm_init(x0, data.obs.size))
-    return Solution(unravel(s.x), s.step - 1, result_of(s.done), s.r, s.H_data)
+    n_res = data.obs.shape[0] * len(joint_selection(data)[0]) * data.obs.shape[2]
+    s0 = lm_init(x0, n_res, n_live)
+    s = jax.lax.while_loop(cond, lambda s: lm_step(s, ne, pos, rtol, atol), s0)
+    r = expand_residuals(s.r, data)
+    H_data = expand_matrix(s.H_data, pos)
+    return Solution(unravel(s.x), s.step - 1, result_of(s.done), r, H_data)
 
 
 @eqx.filter_jit
