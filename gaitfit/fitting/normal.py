@@ -45,9 +45,9 @@ def param_groups(theta, data: FitData, zlive=None):
     Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
     kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
     ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
-    heading coefficients the B-spline basis, the oscillation its 4 terms, phase and
-    ``log_T`` act on ``phi`` (basis ``1, -t/T``), and the remaining scalars each have
-    their own coefficient ``u`` (basis 1).  Returns ``(groups, pos)``: a list of
+    heading coefficients the B-spline basis (one group), the oscillation its 4 terms,
+    and the remaining scalars each have their own coefficient ``u`` (basis 1), among
+    them phase and ``log_T``, which act on ``phi`` (``u`` = 1 and ``-t/T``).  Returns ``(groups, pos)``: a list of
     ``(z_index (n,), u (T, n) or None, basis (T, K))``, whose parameters are ordered
     ``(i, k)`` group after group, and ``pos`` (P,), the position in that order of each
     parameter in ``ravel_pytree`` order (sorted keys, each leaf raveled).
@@ -219,43 +219,62 @@ def frame_scores(theta, data: FitData, delta=0.0):
     return S[:, pos]
 
 
+def _solver_order(pos_g, n_live):
+    """``sord`` (solver position -> ravel index: the live parameters, then the others,
+    each in ravel order) from :func:`param_groups`'s ``pos``."""
+    live = pos_g < n_live
+    return np.concatenate([np.flatnonzero(live), np.flatnonzero(~live)])
+
+
 def group_order(theta, data: FitData):
-    """Static ``(pos, n_live)``: :func:`param_groups`'s ``pos`` for the fitted joints
-    (``pos[i]``: the position in group order of parameter ``i`` in ``ravel_pytree``
-    order) and the number of parameters that move a fitted joint (the first ``n_live``
-    in group order; the rest have zero data rows in ``J``, only their priors)."""
+    """Static ``(pos, n_live)`` of the solver order: the parameters that move a fitted
+    joint (the first ``n_live``), then the rest (zero data rows in ``J``, only their
+    priors), each in ``ravel_pytree`` order; ``pos[i]`` is the solver position of
+    parameter ``i`` in ``ravel_pytree`` order (the identity when every parameter is
+    live: the solver then works in ravel order, as :func:`normal_equations`)."""
     _, _, zlive = joint_selection(data)
-    groups, pos = param_groups(theta, data, zlive)
-    return pos, sum(len(z) * b.shape[1] for z, _, b in groups)
+    groups, pos_g = param_groups(theta, data, zlive)
+    n_live = sum(len(z) * b.shape[1] for z, _, b in groups)
+    return np.argsort(_solver_order(pos_g, n_live)), n_live
 
 
-def reduced_normal_equations(theta, data: FitData, prior: Prior, delta):
-    """The normal equations in group order (:func:`group_order`), the parameters that
+def _identity(idx) -> bool:
+    return bool(np.array_equal(idx, np.arange(idx.size)))
+
+
+def reduced_normal_equations(theta, data: FitData, prior: Prior, delta, prior_cm=None):
+    """The normal equations in solver order (:func:`group_order`), the parameters that
     move no fitted joint apart: their rows and columns of ``H`` are the priors'
     diagonal only, so the LM solves the live block and divides for the rest
     (torso-only fits: 61 of 131 parameters live).
 
-    Returns ``(r, cost, g, H, H_data, h_dead)``: the (robust) residuals of the fitted
+    Returns ``(r, cost, g, H_data, h_prior)``: the (robust) residuals of the fitted
     joints only (flat, ``(T, len(joints), D)``; :func:`expand_residuals`), the total
-    cost, the gradient (P,) in group order, the live block of ``J^T J`` with the priors
-    and of its data-only part (``n_live`` square), and the dead parameters' diagonal
-    ``c^2`` (``P - n_live``).  The same numbers as :func:`normal_equations`, rearranged.
+    cost, the gradient (P,), the live block of the data-only ``J^T J`` (``n_live``
+    square) and the priors' diagonal ``c^2`` (P,), in solver order: ``H`` is
+    ``H_data + diag(h_prior[:n_live])`` on the live block and ``h_prior[n_live:]`` on
+    the diagonal of the rest.  The same numbers as :func:`normal_equations`, rearranged
+    (bitwise, and in the same order, when every parameter is live).
+    ``prior_cm``: :func:`~.objective.prior_vectors` of ``theta`` and ``prior`` (they do
+    not change within a solve, so a solver passes them in).
     """
     r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
     n = Jx.shape[0]
     Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
     gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
-    groups, pos = param_groups(theta, data, zlive)
+    groups, pos_g = param_groups(theta, data, zlive)
     Hg, gg = grouped_normal_matrix(groups, Mz, gz)
-    nl, n_dead = gg.shape[0], pos.size - gg.shape[0]
-    c, pr = prior_terms(theta, prior)  # ravel order
-    order = np.argsort(pos)  # group position -> ravel index
-    cg, prg = c[order], pr[order]
-    cc = cg * cg
-    H = Hg + jnp.diag(cc[:nl])
-    g = jnp.pad(gg, (0, n_dead)) + cg * prg
+    nl, n_dead = gg.shape[0], pos_g.size - gg.shape[0]
+    sord = _solver_order(pos_g, nl)
+    q = pos_g[sord[:nl]]  # group positions of the live parameters, in solver order
+    H_data = Hg[q][:, q]
+    c, pr = prior_terms(theta, prior, prior_cm)  # ravel order
+    g = jnp.pad(gg, (0, n_dead))[pos_g] + c * pr
+    cc = c * c
+    if not _identity(sord):
+        g, cc = g[sord], cc[sord]
     cost = jnp.sum(r**2) + jnp.sum(pr**2)
-    return r, cost, g, H, Hg, cc[nl:]
+    return r, cost, g, H_data, cc
 
 
 def expand_residuals(r, data: FitData):
@@ -271,14 +290,14 @@ def expand_residuals(r, data: FitData):
 
 
 def expand_matrix(H_live, pos, h_dead=None):
-    """A live block in group order (and the dead parameters' diagonal ``h_dead``, else
+    """A live block in solver order (and the dead parameters' diagonal ``h_dead``, else
     zero) as the full ``P x P`` matrix in ``ravel_pytree`` order."""
     n_dead = pos.size - H_live.shape[0]
     H = jnp.pad(H_live, ((0, n_dead), (0, n_dead)))
     if h_dead is not None and n_dead:
         i = np.arange(H_live.shape[0], pos.size)
         H = H.at[i, i].set(h_dead)
-    return H[pos][:, pos]
+    return H if _identity(pos) else H[pos][:, pos]
 
 
 def normal_equations(theta, data: FitData, prior: Prior, delta):
@@ -289,7 +308,8 @@ def normal_equations(theta, data: FitData, prior: Prior, delta):
     matrix ``J^T J`` and its data-only part (for the covariance), all in ``ravel_pytree``
     order of ``theta`` (:func:`reduced_normal_equations`, expanded).
     """
-    r, cost, g, H, Hd, h_dead = reduced_normal_equations(theta, data, prior, delta)
-    pos, _ = group_order(theta, data)
+    r, cost, g, Hd, cc = reduced_normal_equations(theta, data, prior, delta)
+    pos, nl = group_order(theta, data)
     r = expand_residuals(r, data)
-    return r, cost, g[pos], expand_matrix(H, pos, h_dead), expand_matrix(Hd, pos)
+    H = expand_matrix(Hd + jnp.diag(cc[:nl]), pos, cc[nl:])
+    return r, cost, g[pos], H, expand_matrix(Hd, pos)

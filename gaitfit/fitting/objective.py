@@ -32,6 +32,7 @@ __all__ = [
     "weighted_residuals",
     "add_prior",
     "prior_terms",
+    "prior_vectors",
 ]
 
 #: prior standard deviations (parameter units; scaled by ``prior.w``), shared by
@@ -190,12 +191,13 @@ def weighted_residuals(y, obs, w, unit, delta):
     return jnp.where(robust, rr, r), row
 
 
-def prior_terms(theta, prior: Prior):
-    """The weak priors' coefficients and residuals ``(c, pr)`` (flat, ``ravel_pytree``
-    order of ``theta``).  Each prior residual of :func:`prior_residuals` is
-    ``c * (param - mean)`` for one parameter (and each parameter has at most one), so
-    the priors' Jacobian is the diagonal ``c`` (0 for a parameter without a prior):
-    written down per leaf (no Jacobian is formed)."""
+def prior_vectors(theta, prior: Prior):
+    """The weak priors' coefficients and means ``(c, m)`` (flat, ``ravel_pytree`` order
+    of ``theta``; they depend on ``theta``'s structure only, not its values).  Each
+    prior residual of :func:`prior_residuals` is ``c * (param - mean)`` for one
+    parameter (and each parameter has at most one), so the priors' Jacobian is the
+    diagonal ``c`` (0 for a parameter without a prior): written down per leaf (no
+    Jacobian is formed)."""
     w, sd = prior.w, PRIOR_SD
     coef = {"limb": w * prior.limb_scale / sd["limb"]}
     for k in (
@@ -221,18 +223,26 @@ def prior_terms(theta, prior: Prior):
     if prior.view is not None and "az" in theta:  # a known camera (2D)
         for i, k in enumerate(("az", "el")):
             coef[k], mean[k] = prior.view[i, 1] * jnp.ones_like(theta[k]), prior.view[i, 0]
-    c_all, r_all = [], []
+    c_all, m_all = [], []
     for k in sorted(theta):
         v = jnp.reshape(theta[k], -1)
         if coef.get(k) is None:
             c_all.append(jnp.zeros_like(v))
-            r_all.append(jnp.zeros_like(v))
         else:
-            c = jnp.reshape(coef[k], -1)
-            m = jnp.reshape(mean[k], -1) if k in mean else 0.0
-            c_all.append(c)
-            r_all.append(c * (v - m))
-    return jnp.concatenate(c_all), jnp.concatenate(r_all)
+            c_all.append(jnp.broadcast_to(jnp.reshape(coef[k], -1), v.shape))
+        m_all.append(
+            jnp.broadcast_to(jnp.reshape(mean[k], -1), v.shape) if k in mean else jnp.zeros_like(v)
+        )
+    return jnp.concatenate(c_all), jnp.concatenate(m_all)
+
+
+def prior_terms(theta, prior: Prior, cm=None):
+    """The weak priors' coefficients and residuals ``(c, pr)`` (flat, ``ravel_pytree``
+    order): ``pr = c * (param - mean)`` (:func:`prior_vectors`; ``cm``: their ``(c, m)``
+    if already at hand, e.g. computed once before a solver's loop)."""
+    c, m = prior_vectors(theta, prior) if cm is None else cm
+    flat = jnp.concatenate([jnp.reshape(theta[k], -1) for k in sorted(theta)])
+    return c, c * (flat - m)
 
 
 def add_prior(theta, prior: Prior, H, g):

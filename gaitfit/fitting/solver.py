@@ -22,13 +22,14 @@ import optimistix as optx
 from jax.flatten_util import ravel_pytree
 
 from .normal import (
+    _identity,
     expand_matrix,
     expand_residuals,
     group_order,
     normal_equations,
     reduced_normal_equations,
 )
-from .objective import residuals, unrobust
+from .objective import prior_vectors, residuals, unrobust
 from .problem import FitData, FitOptions, Prior, joint_selection
 
 __all__ = [
@@ -69,27 +70,33 @@ STAT_TOL = 1e-2
 
 class LMState(NamedTuple):
     """Levenberg-Marquardt state at the accepted point ``x`` (flat parameters, in
-    ``ravel_pytree`` order), the normal equations in group order
-    (:func:`~.normal.reduced_normal_equations`: the ``n_live`` parameters that move a
-    fitted joint, then the others, which only their priors hold).
+    ``ravel_pytree`` order), the normal equations
+    (:func:`~.normal.reduced_normal_equations`, in solver order: the ``n_live``
+    parameters that move a fitted joint, then the others, which only their priors
+    hold).
 
-    ``r``: the fitted joints' data residuals; ``g``: gradient (group order); ``H``,
-    ``H_data``: the live block of the Gauss-Newton matrix and of its data-only part;
-    ``h_dead``: the other parameters' (diagonal) Gauss-Newton terms; ``cost``: total
+    ``r``: the fitted joints' data residuals; ``g``: gradient (solver order);
+    ``H_data``: the live block of the data-only Gauss-Newton matrix; ``h_prior``: the
+    priors' diagonal Gauss-Newton terms (solver order; :meth:`H` is the live block of the
+    whole, the rest of ``h_prior`` the other parameters' terms); ``cost``: total
     cost; ``lam``, ``nu``: Nielsen's damping and its growth factor; ``step``: iterations
     done (the first evaluates ``x0``); ``done``: a stopping rule fired."""
 
     x: jax.Array
     r: jax.Array
     g: jax.Array
-    H: jax.Array
     H_data: jax.Array
-    h_dead: jax.Array
+    h_prior: jax.Array
     cost: jax.Array
     lam: jax.Array
     nu: jax.Array
     step: jax.Array
     done: jax.Array
+
+    def H(self):
+        """The live block of the Gauss-Newton matrix (data and priors)."""
+        nl = self.H_data.shape[0]
+        return self.H_data + jnp.diag(self.h_prior[:nl])
 
 
 class Solution(NamedTuple):
@@ -117,9 +124,8 @@ def lm_init(x0, n_res: int, n_live: int) -> LMState:
         x=x0,
         r=jnp.zeros(n_res, x0.dtype),
         g=jnp.zeros(p, x0.dtype),
-        H=zeros_ll,
         H_data=zeros_ll,
-        h_dead=jnp.zeros(p - n_live, x0.dtype),
+        h_prior=jnp.zeros(p, x0.dtype),
         cost=jnp.asarray(jnp.inf, x0.dtype),
         lam=jnp.asarray(LAMBDA0, x0.dtype),
         nu=jnp.asarray(2.0, x0.dtype),
@@ -140,19 +146,20 @@ def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
     Stops (``done``) on a relative step below ``rtol``, a relative cost decrease below
     ``atol``, a step below :data:`STAT_TOL` standard errors, or a damping above 1e16
     (no descent left at working precision)."""
-    nl = s.H.shape[0]
-    dg = jnp.concatenate([jnp.diag(s.H), s.h_dead])
+    nl = s.H_data.shape[0]
+    H, h_dead = s.H(), s.h_prior[nl:]
+    dg = jnp.concatenate([jnp.diag(H), h_dead])
     d = jnp.maximum(dg, 1e-12 * jnp.max(dg) + 1e-300)
-    L = jnp.linalg.cholesky(s.H + s.lam * jnp.diag(d[:nl]))
+    L = jnp.linalg.cholesky(H + s.lam * jnp.diag(d[:nl]))
     step_live = -jax.scipy.linalg.cho_solve((L, True), s.g[:nl])
-    l_dead = jnp.sqrt(s.h_dead + s.lam * d[nl:])  # the 1 x 1 Cholesky factors
+    l_dead = jnp.sqrt(h_dead + s.lam * d[nl:])  # the 1 x 1 Cholesky factors
     step_g = jnp.concatenate([step_live, -(s.g[nl:] / l_dead) / l_dead])
     step_g = jnp.where(jnp.all(jnp.isfinite(step_g)), step_g, jnp.zeros_like(step_g))
-    step = step_g[pos]  # ravel order
+    step = step_g if _identity(pos) else step_g[pos]  # ravel order
     x_new = s.x + step
-    r_new, cost_new, g_new, H_new, Hd_new, hd_new = ne(x_new)
+    r_new, cost_new, g_new, Hd_new, hp_new = ne(x_new)
     sl, sd = step_g[:nl], step_g[nl:]
-    sHs = sl @ (s.H @ sl) + sd @ (s.h_dead * sd)  # step^T H step
+    sHs = sl @ (H @ sl) + sd @ (h_dead * sd)  # step^T H step
     pred = -(2.0 * step_g @ s.g + sHs)
     rho = (s.cost - cost_new) / jnp.maximum(pred, 1e-300)
     ok = jnp.isfinite(cost_new) & (cost_new < s.cost)
@@ -177,9 +184,8 @@ def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
         x=pick(x_new, s.x),
         r=pick(r_new, s.r),
         g=pick(g_new, s.g),
-        H=pick(H_new, s.H),
         H_data=pick(Hd_new, s.H_data),
-        h_dead=pick(hd_new, s.h_dead),
+        h_prior=pick(hp_new, s.h_prior),
         cost=pick(cost_new, s.cost),
         lam=lam_new,
         nu=nu_new,
@@ -207,9 +213,10 @@ def lm(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol) -> Sol
     """
     x0, unravel = ravel_pytree(theta0)
     pos, n_live = group_order(theta0, data)  # static
+    cm = prior_vectors(theta0, prior)  # loop invariant
 
     def ne(x):
-        return reduced_normal_equations(unravel(x), data, prior, delta)
+        return reduced_normal_equations(unravel(x), data, prior, delta, cm)
 
     def cond(s):
         return (s.step < max_steps) & (~s.done)
