@@ -17,10 +17,19 @@ import numpy as np
 
 from ..model.kinematics import ALL_JOINTS
 from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
-from .objective import add_prior, weighted_residuals
+from .objective import prior_terms, weighted_residuals
 from .problem import Z3, FitData, Prior, ZLayout, joint_selection, z_layout
 
-__all__ = ["param_groups", "grouped_normal_matrix", "frame_scores", "normal_equations"]
+__all__ = [
+    "param_groups",
+    "grouped_normal_matrix",
+    "frame_scores",
+    "group_order",
+    "reduced_normal_equations",
+    "expand_residuals",
+    "expand_matrix",
+    "normal_equations",
+]
 
 _D2R = np.pi / 180.0
 Z = ZLayout
@@ -36,9 +45,9 @@ def param_groups(theta, data: FitData, zlive=None):
     Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
     kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
     ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
-    heading coefficients the B-spline basis, the oscillation its 4 terms, phase and
-    ``log_T`` act on ``phi`` (basis ``1, -t/T``), and the remaining scalars each have
-    their own coefficient ``u`` (basis 1).  Returns ``(groups, pos)``: a list of
+    heading coefficients the B-spline basis (one group), the oscillation its 4 terms,
+    and the remaining scalars each have their own coefficient ``u`` (basis 1), among
+    them phase and ``log_T``, which act on ``phi`` (``u`` = 1 and ``-t/T``).  Returns ``(groups, pos)``: a list of
     ``(z_index (n,), u (T, n) or None, basis (T, K))``, whose parameters are ordered
     ``(i, k)`` group after group, and ``pos`` (P,), the position in that order of each
     parameter in ``ravel_pytree`` order (sorted keys, each leaf raveled).
@@ -210,27 +219,97 @@ def frame_scores(theta, data: FitData, delta=0.0):
     return S[:, pos]
 
 
+def _solver_order(pos_g, n_live):
+    """``sord`` (solver position -> ravel index: the live parameters, then the others,
+    each in ravel order) from :func:`param_groups`'s ``pos``."""
+    live = pos_g < n_live
+    return np.concatenate([np.flatnonzero(live), np.flatnonzero(~live)])
+
+
+def group_order(theta, data: FitData):
+    """Static ``(pos, n_live)`` of the solver order: the parameters that move a fitted
+    joint (the first ``n_live``), then the rest (zero data rows in ``J``, only their
+    priors), each in ``ravel_pytree`` order; ``pos[i]`` is the solver position of
+    parameter ``i`` in ``ravel_pytree`` order (the identity when every parameter is
+    live: the solver then works in ravel order, as :func:`normal_equations`)."""
+    _, _, zlive = joint_selection(data)
+    groups, pos_g = param_groups(theta, data, zlive)
+    n_live = sum(len(z) * b.shape[1] for z, _, b in groups)
+    return np.argsort(_solver_order(pos_g, n_live)), n_live
+
+
+def _identity(idx) -> bool:
+    return bool(np.array_equal(idx, np.arange(idx.size)))
+
+
+def reduced_normal_equations(theta, data: FitData, prior: Prior, delta, prior_cm=None):
+    """The normal equations in solver order (:func:`group_order`), the parameters that
+    move no fitted joint apart: their rows and columns of ``H`` are the priors'
+    diagonal only, so the LM solves the live block and divides for the rest
+    (torso-only fits: 61 of 131 parameters live).
+
+    Returns ``(r, cost, g, H_data, h_prior)``: the (robust) residuals of the fitted
+    joints only (flat, ``(T, len(joints), D)``; :func:`expand_residuals`), the total
+    cost, the gradient (P,), the live block of the data-only ``J^T J`` (``n_live``
+    square) and the priors' diagonal ``c^2`` (P,), in solver order: ``H`` is
+    ``H_data + diag(h_prior[:n_live])`` on the live block and ``h_prior[n_live:]`` on
+    the diagonal of the rest.  The same numbers as :func:`normal_equations`, rearranged
+    (bitwise, and in the same order, when every parameter is live).
+    ``prior_cm``: :func:`~.objective.prior_vectors` of ``theta`` and ``prior`` (they do
+    not change within a solve, so a solver passes them in).
+    """
+    r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
+    n = Jx.shape[0]
+    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
+    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
+    groups, pos_g = param_groups(theta, data, zlive)
+    Hg, gg = grouped_normal_matrix(groups, Mz, gz)
+    nl, n_dead = gg.shape[0], pos_g.size - gg.shape[0]
+    sord = _solver_order(pos_g, nl)
+    q = pos_g[sord[:nl]]  # group positions of the live parameters, in solver order
+    H_data = Hg[q][:, q]
+    c, pr = prior_terms(theta, prior, prior_cm)  # ravel order
+    g = jnp.pad(gg, (0, n_dead))[pos_g] + c * pr
+    cc = c * c
+    if not _identity(sord):
+        g, cc = g[sord], cc[sord]
+    cost = jnp.sum(r**2) + jnp.sum(pr**2)
+    return r, cost, g, H_data, cc
+
+
+def expand_residuals(r, data: FitData):
+    """The fitted joints' residuals (flat) as the flat residuals of all 13 joints (the
+    others have no data: zero)."""
+    joints, _, _ = joint_selection(data)
+    if len(joints) == len(ALL_JOINTS):
+        return r
+    ji = np.asarray(joints)
+    shape = data.obs.shape
+    out = jnp.zeros(shape, r.dtype).at[:, ji].set(r.reshape(shape[0], len(ji), shape[2]))
+    return out.reshape(-1)
+
+
+def expand_matrix(H_live, pos, h_dead=None):
+    """A live block in solver order (and the dead parameters' diagonal ``h_dead``, else
+    zero) as the full ``P x P`` matrix in ``ravel_pytree`` order."""
+    n_dead = pos.size - H_live.shape[0]
+    H = jnp.pad(H_live, ((0, n_dead), (0, n_dead)))
+    if h_dead is not None and n_dead:
+        i = np.arange(H_live.shape[0], pos.size)
+        H = H.at[i, i].set(h_dead)
+    return H if _identity(pos) else H[pos][:, pos]
+
+
 def normal_equations(theta, data: FitData, prior: Prior, delta):
     """Residuals and the Gauss-Newton normal equations at ``theta``.
 
     Returns ``(r_data, cost, g, H, H_data)``: the (robust) data residuals (flat, all 13
     joints), the total cost (data + priors), the gradient ``J^T r``, the Gauss-Newton
     matrix ``J^T J`` and its data-only part (for the covariance), all in ``ravel_pytree``
-    order of ``theta``.
+    order of ``theta`` (:func:`reduced_normal_equations`, expanded).
     """
-    r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
-    n = Jx.shape[0]
-    ji = np.asarray(joints)
-    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
-    gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
-    groups, pos = param_groups(theta, data, zlive)
-    Hg, gg = grouped_normal_matrix(groups, Mz, gz)
-    n_dead = pos.size - gg.shape[0]  # parameters that move no fitted joint: zero rows
-    Hg, gg = jnp.pad(Hg, ((0, n_dead), (0, n_dead))), jnp.pad(gg, (0, n_dead))
-    H_data, g = Hg[pos][:, pos], gg[pos]
-    if len(joints) < len(ALL_JOINTS):  # the other joints have no data: zero residuals
-        r = jnp.zeros(data.obs.shape, r.dtype).at[:, ji].set(r.reshape(yshape))
-        r = r.reshape(-1)
-    H, g, pr = add_prior(theta, prior, H_data, g)
-    cost = jnp.sum(r**2) + jnp.sum(pr**2)
-    return r, cost, g, H, H_data
+    r, cost, g, Hd, cc = reduced_normal_equations(theta, data, prior, delta)
+    pos, nl = group_order(theta, data)
+    r = expand_residuals(r, data)
+    H = expand_matrix(Hd + jnp.diag(cc[:nl]), pos, cc[nl:])
+    return r, cost, g[pos], H, expand_matrix(Hd, pos)
