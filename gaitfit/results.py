@@ -84,6 +84,14 @@ def warning_text(d: dg.Diagnostic) -> str:
             "joint centres (e.g. a Kinect skeleton); hip rotations, Cm, shoulder/hip ratio "
             "and torsion ratio withheld (null)"
         )
+    if isinstance(d, dg.UnseenJoint):
+        name = d.joint.replace("_", " ").replace("l ", "left ").replace("r ", "right ")
+        return (
+            f"the {name} was seen in {100 * d.seen:.0f} % of the frames (hidden, e.g. by depth "
+            f"occlusion) and the model does not follow this walker (lag-1 r = {d.rho:.2f}): "
+            f"the {d.part} line's width and rotations would rest on the model alone; "
+            f"{d.part} rotations, Cm, shoulder/hip ratio and torsion ratio withheld (null)"
+        )
     if isinstance(d, dg.Unidentified):
         if d.index == "cm":
             return (

@@ -17,6 +17,8 @@ import time
 
 import numpy as np
 
+from gaitfit.errors import GaitfitError
+
 INDICES = ("cm", "torsion_ratio", "shoulder_yaw", "hip_yaw")
 
 
@@ -60,6 +62,47 @@ def run_trials(n: int, seed: int = 0, noise_mm: float = 5.0, fps: float = 30.0) 
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+def run_views(
+    n: int, azimuths, seed: int = 0, noise_px: float = 1.0, fps: float = 30.0, known=False
+) -> dict:
+    """2D (issue 14 item 4): each of ``n`` random flexible walkers projected exactly
+    (:func:`gaitfit.video.render.render_truth`, orthographic, 100 px per torso) at every
+    azimuth, Gaussian pixel noise added, fitted in 2D (``known``: the camera given).
+    Returns ``{azimuth: {index: (n, 3) array}}`` as :func:`run_trials`."""
+    from gaitfit.core.trajectory import Trajectory
+    from gaitfit.fitting import fit
+    from gaitfit.model.camera import Camera
+    from gaitfit.model.realistic import random_walker, realistic_trajectory
+    from gaitfit.video.render import render_truth
+
+    rng = np.random.default_rng(seed)
+    out = {float(a): {k: [] for k in INDICES} for a in azimuths}
+    for _ in range(n):
+        w = random_walker(rng)
+        t3 = realistic_trajectory(w, fps=fps, duration_s=4.5)
+        truth = {
+            "cm": w.cm,
+            "torsion_ratio": w.torsion_ratio,
+            "shoulder_yaw": w.shoulder_yaw,
+            "hip_yaw": w.hip_yaw,
+        }
+        for az in azimuths:
+            img = render_truth(t3, Camera(azimuth_deg=float(az), image_size=(640, 480)))
+            pos = np.asarray(img.positions, float)
+            pos = pos + rng.normal(scale=noise_px, size=pos.shape)
+            obs = Trajectory(positions=pos, times=t3.times, fps=fps, units="px", coords="image")
+            kw = {"azimuth_deg": float(az), "elevation_deg": 0.0} if known else {}
+            try:
+                res = fit(obs, **kw)
+            except GaitfitError:
+                for k in INDICES:
+                    out[float(az)][k].append((np.nan, np.nan, truth[k]))
+                continue
+            for k in INDICES:
+                out[float(az)][k].append((*_entry(res, k), truth[k]))
+    return {a: {k: np.asarray(v) for k, v in d.items()} for a, d in out.items()}
+
+
 def summarise(trials: dict) -> dict:
     """Per index: ``n`` (reported), ``coverage``, ``median_rel_err``, ``z_median``,
     ``z_sd``, ``withheld``."""
@@ -85,11 +128,36 @@ def main(argv=None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--noise-mm", type=float, default=5.0)
     ap.add_argument("--json", action="store_true", help="print one JSON line")
+    ap.add_argument(
+        "--views", nargs="*", type=float, default=None, help="2D: azimuths (deg; bare: 0-180 by 15)"
+    )
+    ap.add_argument("--noise-px", type=float, default=1.0, help="2D: pixel noise SD")
+    ap.add_argument("--known", action="store_true", help="2D: the camera given to the fit")
     a = ap.parse_args(argv)
     import jax
 
     jax.config.update("jax_enable_x64", True)
     t0 = time.perf_counter()
+    if a.views is not None:
+        views = a.views or list(range(0, 181, 15))
+        per = run_views(a.trials, views, a.seed, a.noise_px, known=a.known)
+        print(
+            "| azimuth | "
+            + " | ".join(f"{k}: within 1 se (n), median rel err" for k in INDICES)
+            + " |"
+        )
+        print("|---" * (1 + len(INDICES)) + "|")
+        for az, tr in per.items():
+            sm = summarise(tr)
+            cells = [
+                f"{sm[k]['coverage']:.2f} ({sm[k]['n']}), {sm[k]['median_rel_err']:.3f}"
+                if sm[k]["n"]
+                else f"withheld ({sm[k]['withheld']})"
+                for k in INDICES
+            ]
+            print(f"| {az:g} | " + " | ".join(cells) + " |", flush=True)
+        print(f"wall {time.perf_counter() - t0:.0f} s")
+        return
     summ = summarise(run_trials(a.trials, a.seed, a.noise_mm))
     summ["wall_s"] = time.perf_counter() - t0
     if a.json:

@@ -22,6 +22,7 @@ __all__ = [
     "HipPitchDegenerate",
     "HipPitchUnidentified",
     "DegenerateView",
+    "UnseenJoint",
 ]
 
 
@@ -94,6 +95,19 @@ class RotationBlind(Diagnostic):
 
     part: str
     axes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class UnseenJoint(Diagnostic):
+    """``joint`` (e.g. ``"l_hip"``) was seen in only ``seen`` (fraction) of the frames
+    while its partner was seen, and the model does not follow the walker (lag-1 r
+    ``rho`` > 0.5): ``part``'s (``"shoulder"``/``"hip"``) width and rotations would rest
+    on the misfitted model alone; they, Cm, s/h and the torsion ratio are withheld."""
+
+    joint: str
+    part: str
+    seen: float
+    rho: float
 
 
 @dataclass(frozen=True)

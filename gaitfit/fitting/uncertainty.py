@@ -219,6 +219,34 @@ def index_entry(value, stderr, *, null=False) -> dict:
     return {"value": float(value), "stderr": se}
 
 
+#: a joint seen in fewer than this fraction of the frames, its partner in at least
+#: :data:`SEEN_PARTNER`, counts as never seen (:func:`unseen_joint`)
+SEEN_MIN, SEEN_PARTNER = 0.1, 0.5
+
+
+def unseen_joint(valid, rho) -> dg.UnseenJoint | None:
+    """A flag when one hip (or shoulder) was (almost) never seen while the other was,
+    and the residuals are correlated in time (``rho`` > 0.5), else ``None``.
+
+    Issue 13 item 4 ("a joint never seen"): the depth-occluded 45 deg video of CMU 07_01
+    hides the far hip in every frame; its width and the hip yaw then come from the legs'
+    and the near hip's motion through the model's structure alone.  Where the model
+    follows the walker (thesis walkers: white residuals) that inference holds (the
+    nine Table 4 patterns through depth-occluded video, tests/video/test_video_fit.py);
+    where it does not (real gait: r 0.67-0.71), the fit read 12.2 +- 2.4 deg hip yaw for
+    6.0 and Cm 0.619 +- 0.013 for 0.649 (measured, docs/video_validation.md)."""
+    if rho <= 0.5:
+        return None
+    seen = np.asarray(valid).mean(axis=0)
+    pairs = (("hip", ("r_hip", "l_hip")), ("shoulder", ("r_shoulder", "l_shoulder")))
+    for part, (a, b) in pairs:
+        fa, fb = float(seen[_J[a]]), float(seen[_J[b]])
+        for j, f, g in ((a, fa, fb), (b, fb, fa)):
+            if f < SEEN_MIN and g >= SEEN_PARTNER:
+                return dg.UnseenJoint(j, part, f, float(rho))
+    return None
+
+
 def unreliable_hips(obs, valid, L0) -> dg.UnreliableHips | None:
     """A flag when the hip points cannot carry hip indices, else ``None``.
 
@@ -391,6 +419,10 @@ def assess(
     )
     obs, wv = np.asarray(data.obs)[:T_real], np.asarray(data.w)[:T_real] > 0
     hips = unreliable_hips(obs, wv, float(data.unit)) if dim == 3 else None
+    unseen = None if hips else unseen_joint(wv, rho)
+    if unseen:
+        diags.append(unseen)
+        cm_null = tr_null = shr_null = True
     if hips:
         diags.append(hips)
         cm_null = tr_null = shr_null = True
@@ -443,7 +475,8 @@ def assess(
             for i, ax in enumerate("xyz")
         }
 
-    hip_null = "xyz" if hips else ("z" if pitch else "")
+    hip_null = "xyz" if hips or (unseen and unseen.part == "hip") else ("z" if pitch else "")
+    s_null = "xyz" if unseen and unseen.part == "shoulder" else ("z" if s_pitch else "")
     indices = {
         "cm": index_entry(vals["cm"], se["cm"], null=cm_null),
         "torsion_ratio": index_entry(vals["torsion_ratio"], se["torsion_ratio"], null=tr_null),
@@ -452,7 +485,7 @@ def assess(
         ),
         "period_s": index_entry(vals["period_s"], se["period_s"]),
         "cutting_torsion_deg": index_entry(cutting, None, null=cm_null and tr_null),
-        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, "z" if s_pitch else ""),
+        "shoulder_rotation_deg": rot_entry(vals["rot_s"], se_rs, s_null),
         "hip_rotation_deg": rot_entry(vals["rot_h"], se_rh, hip_null),
     }
     extra = {

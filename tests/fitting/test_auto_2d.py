@@ -94,3 +94,48 @@ def test_a_small_torsion_is_reported_with_its_stderr_not_withheld():
     assert tr["value"] is not None and sy["value"] is not None
     assert abs(tr["value"] - ref["torsion_ratio"]["value"]) < 2 * tr["stderr"]
     assert not any("torsion ratio not identifiable" in str(d) for d in res.diagnostics)
+
+
+def test_unseen_joint_rule():
+    """One hip (or shoulder) seen in < 10 % of the frames, its partner in >= 50 %, and
+    time-correlated residuals: flagged; white residuals (the model follows the walker)
+    or both seen: not."""
+    from gaitfit.core.trajectory import JOINT_INDEX
+    from gaitfit.fitting.uncertainty import unseen_joint
+
+    valid = np.ones((100, 13), bool)
+    assert unseen_joint(valid, 0.9) is None
+    valid[:, JOINT_INDEX["l_hip"]] = False
+    valid[:5, JOINT_INDEX["l_hip"]] = True
+    u = unseen_joint(valid, 0.7)
+    assert u.joint == "l_hip" and u.part == "hip" and u.seen == pytest.approx(0.05)
+    assert unseen_joint(valid, 0.3) is None  # the model follows the walker
+    valid[:, JOINT_INDEX["r_hip"]] = False  # both hips unseen: RotationBlind's case
+    assert unseen_joint(valid, 0.7) is None
+    valid[:, :] = True
+    valid[:, JOINT_INDEX["r_shoulder"]] = False
+    assert unseen_joint(valid, 0.7).part == "shoulder"
+
+
+@needs_data
+def test_a_real_walk_whose_far_hip_is_always_hidden_withholds_the_hip_indices():
+    """07_01 at 45 deg with the renderer's depth occlusion: the left hip is hidden in
+    every frame.  The flexible model then read hip yaw 12.2 +- 2.4 deg for 6.0 (Cm
+    0.619 +- 0.013 for 0.649): the hip indices, Cm and the torsion ratio are withheld
+    with the joint named; the shoulder yaw (both shoulders seen) is still reported."""
+    from gaitfit.model.camera import Camera
+    from gaitfit.results import warning_texts
+    from gaitfit.video.render import render_truth
+
+    t3 = _cmu("07_01.bvh")
+    truth = render_truth(t3, Camera(azimuth_deg=45.0, image_size=(640, 480)), occlusion="depth")
+    pos = np.asarray(truth.positions, float)
+    pos = pos + np.random.default_rng(45).normal(scale=0.5, size=pos.shape)
+    pos[~np.asarray(truth.visible)] = np.nan
+    img = Trajectory(positions=pos, times=t3.times, fps=t3.fps, units="px", coords="image")
+    opts = FitOptions(population_exclude=("07_01",))
+    res = fit(img, azimuth_deg=45.0, elevation_deg=0.0, options=opts)
+    assert res.indices["torsion_ratio"]["value"] is None and res.indices["cm"]["value"] is None
+    assert res.indices["hip_rotation_deg"]["y"]["value"] is None
+    assert res.indices["shoulder_rotation_deg"]["y"]["value"] is not None
+    assert any("left hip was seen in 0 %" in w for w in warning_texts(res))
