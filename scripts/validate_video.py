@@ -26,9 +26,12 @@ k (leave-one-out), ``shipped`` with the package's templates (which contain walk 
 ``cmu``: each real CMU walk (``scripts/make_population_prior.py``'s list) projected
 exactly (``gaitfit.video.render.render_truth``, no occlusion) at 0/30/45/60/90 deg with
 0.5 px noise at 30 fps (every 4th frame of the 120 fps recordings), fitted in 2D with the view given and unknown, against the model-free 3D
-Cm and torsion of the same recording; ``--prior loo`` (default) fits walk k with the
-population prior built without it, ``all`` with the package's, ``none`` without
-(the ridge of 3D; also the mode for trees that predate the population prior).
+Cm and torsion of the same recording, with the default model choice
+(``FitOptions(population_prior="auto")``); ``--prior loo`` (default) fits walk k with
+the population prior built without it, ``all`` with the package's, ``none`` with the
+thesis model alone (``population_prior=False``).  The ``video`` mode's ``--stride 4``
+renders the 120 Hz walks at 30 fps; its ``--prior loo`` (default) likewise leaves the
+walk out of the population prior.
 
     PYTHONPATH=$PWD python scripts/validate_video.py cmu [--prior loo|all|none]
 
@@ -262,7 +265,6 @@ def validate_labels(mode, azimuths, occlusions, noise, data=None):
 
 
 def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
-    import dataclasses
 
     from make_population_prior import data_dir  # scripts/ is on sys.path (main)
 
@@ -287,9 +289,10 @@ def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
         ref_cm, ref_tr = ref["cm"]["value"], ref["torsion_ratio"]["value"]
         stem = Path(name).stem
         opts = None
-        if prior != "none":
-            opts = FitOptions(population_prior=True)
-            opts = dataclasses.replace(opts, population_exclude=(stem,) if prior == "loo" else ())
+        if prior != "none":  # the default ("auto") model choice, this walk left out
+            opts = FitOptions(population_exclude=(stem,) if prior == "loo" else ())
+        else:
+            opts = FitOptions(population_prior=False)
         seen = set()
         for az in azimuths:
             truth = render_truth(t3, Camera(azimuth_deg=az, image_size=(640, 480)))

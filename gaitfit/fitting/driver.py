@@ -204,6 +204,11 @@ def _population_refit(run: Run, pb: Problem, opts: FitOptions) -> tuple[Run, Pro
     return r2._replace(steps=run.steps + r2.steps), pb
 
 
+#: the thesis model's residual lag-1 autocorrelation above which a 2D fit tries the
+#: flexible model (the :class:`~.diagnostics.CorrelatedResiduals` threshold)
+RHO_FLEXIBLE = 0.5
+
+
 def _lag1(run: Run, pb: Problem) -> float:
     """Lag-1 autocorrelation of the plain data residuals (per joint and axis, pooled;
     clipped to [0, 0.95] as :func:`~.uncertainty.covariance` does)."""
@@ -228,7 +233,7 @@ def flexible_wins(thesis: Run, flexible: Run, pb: Problem) -> bool:
     walkers at 30 deg the population prior, which one view cannot overrule, had biased
     Cm by 0.02 (0.503 for 0.524)."""
     rho = _lag1(thesis, pb)
-    if rho <= 0.5 or not (flexible.cost > 0 and thesis.cost > 0):
+    if rho <= RHO_FLEXIBLE or not (flexible.cost > 0 and thesis.cost > 0):
         return False
     n = int(np.sum(np.asarray(pb.data.w)[: pb.T_real] > 0)) * pb.data.dim
     p_extra = sum(int(np.size(flexible.theta[k])) for k in FLEX_KEYS if k in flexible.theta)
@@ -318,6 +323,10 @@ def fit(
     run, pb = _population_refit(run, pb, opts)
     model_2d = None
     if traj.dim == 2 and opts.population_prior == "auto":
+        model_2d = "thesis"
+    # the flexible stage only where the thesis model leaves time-correlated misfit (the
+    # first test of flexible_wins): thesis walkers pay nothing for it
+    if model_2d and _lag1(run, pb) > RHO_FLEXIBLE:
         flex_opts = dataclasses.replace(opts, population_prior=True)
         pb_f = build_problem(
             traj,
@@ -333,7 +342,6 @@ def fit(
         pb_f = pb_f._replace(starts=[*pb_f.starts, with_flex(run.theta)])
         _, run_f = _multistart(pb_f, opts)
         run_f, pb_f = _population_refit(run_f._replace(steps=run.steps + run_f.steps), pb_f, opts)
-        model_2d = "thesis"
         if flexible_wins(run, run_f, pb):
             run, pb, model_2d = run_f, pb_f, "flexible"
     run = _fix_view(run, pb)
