@@ -85,7 +85,8 @@ def warning_text(d: dg.Diagnostic) -> str:
             "and torsion ratio withheld (null)"
         )
     if isinstance(d, dg.UnseenJoint):
-        name = d.joint.replace("_", " ").replace("l ", "left ").replace("r ", "right ")
+        side, _, joint = str(d.joint).partition("_")
+        name = {"l": "left ", "r": "right "}.get(side, side + " ") + joint
         return (
             f"the {name} was seen in {100 * d.seen:.0f} % of the frames (hidden, e.g. by depth "
             f"occlusion) and the model does not follow this walker (lag-1 r = {d.rho:.2f}): "

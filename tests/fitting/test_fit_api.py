@@ -124,6 +124,7 @@ def _examples():
                 "axes": ("x", "z"),
                 "central": 2048,
                 "seconds": 12.34,
+                "joint": "l_hip",
             }.get(f.name, 3)
         out.append(cls(**kw))
     return out
@@ -140,6 +141,8 @@ def test_every_diagnostic_has_a_text_with_its_numbers():
             assert "every 3th frame" in text and "central 2048 frames (12.3 s)" in text
         if isinstance(d, dg.RotationBlind):
             assert "about x, z" in text
+        if isinstance(d, dg.UnseenJoint):
+            assert "the left hip was seen in 300 %" in text
     with pytest.raises(TypeError):
         results.warning_text(object())
 
@@ -175,6 +178,7 @@ def test_result_json_schema_and_value_stderr_format():
         "iterations": 7,
         "azimuth_deg": 44.0,
         "elevation_deg": 1.0,
+        "model": None,  # 2D: "thesis" / "flexible" as fit() chose (none in this extra)
     }
     assert d["warnings"] == ["the optimiser stopped before converging"]
     assert fr.warnings == d["warnings"] and fr.to_json("x.csv") == d  # the conveniences
