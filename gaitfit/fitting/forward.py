@@ -217,18 +217,45 @@ def phase_terms(theta, t):
     return phi, basis, dbasis, b4, db4
 
 
-def dz_dphi(theta, data: FitData, nz: int):
-    """``d z / d phi`` (T, nz): torso angles, limb angles and the oscillation."""
+def dz_dphi(theta, data: FitData, nz: int, cols=None):
+    """``d z / d phi`` (T, nz): torso angles, limb angles and the oscillation (the other
+    components do not move with the phase: zero).  ``cols`` (static, default all): only
+    those z columns, (T, len(cols)).
+
+    Built by concatenation of the nonzero blocks and zeros: a scatter into zeros
+    (``.at[].set``) became one select kernel over all (T, nz) elements."""
     t = data.t
+    n = t.shape[0]
     phi, _, dbasis, _, db4 = phase_terms(theta, t)
-    dz = jnp.zeros((t.shape[0], nz))
     # torso_angles is elementwise in phi: one JVP with unit tangent is d/dphi per frame
     _, d_torso = jax.jvp(lambda p: torso_angles(theta, p), (phi,), (jnp.ones_like(phi),))
-    dz = dz.at[:, 0:6].set(_D2R * d_torso)
     _, d_ax = jax.jvp(lambda p: axial_angles(theta, p), (phi,), (jnp.ones_like(phi),))
-    dz = dz.at[:, _Z_AX].set(_D2R * d_ax)
-    dz = dz.at[:, Z.LIMB].set(_D2R * (dbasis @ theta["limb"].reshape(16, -1).T))
-    return dz.at[:, Z.OSC].set(db4 @ theta["osc"].T)
+    blocks = [
+        (0, _D2R * d_torso),  # SHOULDER, HIP
+        (Z.LIMB.start, _D2R * (dbasis @ theta["limb"].reshape(16, -1).T)),
+        (_Z_AX.start, _D2R * d_ax),
+        (Z.OSC.start, db4 @ theta["osc"].T),
+    ]
+    src = np.full(nz, -1)  # z column -> column of the stacked nonzero blocks, or -1
+    o = 0
+    for z0, b in blocks:
+        src[z0 : z0 + b.shape[1]] = o + np.arange(b.shape[1])
+        o += b.shape[1]
+    stacked = jnp.concatenate([b for _, b in blocks], -1)
+    ks = src if cols is None else src[np.asarray(cols)]
+    out, i = [], 0
+    while i < ks.size:  # runs of consecutive block columns, or of zeros
+        j = i + 1
+        if ks[i] < 0:
+            while j < ks.size and ks[j] < 0:
+                j += 1
+            out.append(jnp.zeros((n, j - i)))
+        else:
+            while j < ks.size and ks[j] == ks[j - 1] + 1:
+                j += 1
+            out.append(stacked[:, ks[i] : ks[i] + j - i])
+        i = j
+    return jnp.concatenate(out, -1) if len(out) > 1 else out[0]
 
 
 def world3(z, R_align, joints=ALL_JOINTS, cols=None):

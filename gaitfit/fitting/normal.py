@@ -46,10 +46,13 @@ def param_groups(theta, data: FitData, zlive=None):
     kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
     ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
     heading coefficients the B-spline basis (one group), the oscillation its 4 terms,
-    and the remaining scalars each have their own coefficient ``u`` (basis 1), among
-    them phase and ``log_T``, which act on ``phi`` (``u`` = 1 and ``-t/T``).  Returns ``(groups, pos)``: a list of
-    ``(z_index (n,), u (T, n) or None, basis (T, K))``, whose parameters are ordered
-    ``(i, k)`` group after group, and ``pos`` (P,), the position in that order of each
+    phase and ``log_T`` act on ``phi`` (basis 1 and ``-t/T``), and the remaining scalars
+    each have a constant coefficient ``c`` times one of a few shared time courses (1,
+    cos f, sin f, cos 2f, sin 2f): one factored group.  Returns ``(groups, pos)``: a list
+    of ``(z_index (n,), u (T, n) or None, basis (T, K), sel)``, whose parameters are
+    the products ``(i, k)`` in that order (``sel`` None) or, for the factored group,
+    ``sel = (rows, c)``: the parameters are the products ``rows`` (``i K + k``) scaled
+    by ``c``; group after group; and ``pos`` (P,), the position in that order of each
     parameter in ``ravel_pytree`` order (sorted keys, each leaf raveled).
 
     ``zlive`` (static, default all): the z components that move a fitted joint
@@ -84,7 +87,7 @@ def param_groups(theta, data: FitData, zlive=None):
         dead.extend(int(i) for i in idx[~m].reshape(-1))
         if m.any():
             zl = np.array([at[int(zi)] for zi in z[m]])
-            groups.append((zl, None if u is None else u[:, np.flatnonzero(m)], bas))
+            groups.append((zl, None if u is None else u[:, np.flatnonzero(m)], bas, None))
             order.extend(int(i) for i in idx[m].reshape(-1))
 
     # limb (8, 2, kl): z = LIMB + (2 m + a), parameter (i, k) is already ravel order
@@ -105,54 +108,63 @@ def param_groups(theta, data: FitData, zlive=None):
         jnp.stack([one, -t / jnp.exp(theta["log_T"])], -1),
         [offset["phase"], offset["log_T"]],
     )
-    # scalars: (key, element) -> z, u(t)
+    # scalars: (key, element) -> z, coefficient c, time course F[:, f]: u(t) = c F[t, f].
+    # One factored group (z, F) whose (i, k) products are not all parameters: the block
+    # GEMMs run over the distinct z and the few shared time courses F (1, cos f, sin f
+    # and, with the flexible torso, cos 2f, sin 2f), then the parameters' rows are
+    # gathered and scaled by c.  (As a plain group with one u per parameter, the
+    # scalars-scalars block was a (T, n^2) gather and matvec: the largest kernel.)
     sh, hp = Z.SHOULDER.start, Z.HIP.start
+    ONE, COS, SIN, COS2, SIN2 = range(5)
     sc = [
-        ("rot_s", 0, sh, -_D2R * sn),
-        ("rot_s", 1, sh + 1, -_D2R * cs),
-        ("rot_s", 2, sh + 2, _D2R * one),
-        ("rot_h", 0, hp, _D2R * sn),
-        ("rot_h", 1, hp + 1, _D2R * cs),
-        ("rot_h", 2, hp + 2, _D2R * one),
-        ("log_s", 0, Z.S, one * jnp.exp(theta["log_s"])),
-        ("log_h", 0, Z.H, one * jnp.exp(theta["log_h"])),
+        ("rot_s", 0, sh, -_D2R, SIN),
+        ("rot_s", 1, sh + 1, -_D2R, COS),
+        ("rot_s", 2, sh + 2, _D2R, ONE),
+        ("rot_h", 0, hp, _D2R, SIN),
+        ("rot_h", 1, hp + 1, _D2R, COS),
+        ("rot_h", 2, hp + 2, _D2R, ONE),
+        ("log_s", 0, Z.S, jnp.exp(theta["log_s"]), ONE),
+        ("log_h", 0, Z.H, jnp.exp(theta["log_h"]), ONE),
     ]
-    sc += [("log_seg", i, Z.SEG.start + i, one * jnp.exp(theta["log_seg"][i])) for i in range(4)]
-    sc += [("head", 0, Z.HEAD.start, one), ("head", 1, Z.HEAD.start + 1, one)]
-    sc += [("log_L", 0, Z.SCALE, one * jnp.exp(theta["log_L"]))]
+    sc += [("log_seg", i, Z.SEG.start + i, jnp.exp(theta["log_seg"][i]), ONE) for i in range(4)]
+    sc += [("head", 0, Z.HEAD.start, 1.0, ONE), ("head", 1, Z.HEAD.start + 1, 1.0, ONE)]
+    sc += [("log_L", 0, Z.SCALE, jnp.exp(theta["log_L"]), ONE)]
     if "seg_asym" in theta:
-        sc += [("seg_asym", i, Z.ASYM.start + i, one) for i in range(4)]
+        sc += [("seg_asym", i, Z.ASYM.start + i, 1.0, ONE) for i in range(4)]
     # the flexible model's Fourier terms (forward.FLEX_KEYS, deg -> rad) join the scalars'
-    # group, each with its own time course u: as groups of their own (one per basis)
-    # they tripled the pairs of groups, and a torso-only batch fit's time per LM step
-    # with them (benchmarks/fit.py: 290 -> see benchmarks/README.md)
+    # group: as groups of their own (one per basis) they tripled the pairs of groups, and
+    # a torso-only batch fit's time per LM step with them (benchmarks/README.md)
+    F = [one, cs, sn]
     if "torso_q" in theta:  # (2, 4): rows shoulder, hip; roll cos, yaw sin, pitch cos, sin
         w2 = 2 * TWO_PI * phi
-        c2, s2 = jnp.cos(w2), jnp.sin(w2)
+        F += [jnp.cos(w2), jnp.sin(w2)]
         for i, base in enumerate((sh, hp)):
             zs_q = (base, base + 1, base + 2, base + 2)
-            for k, (zq, uq) in enumerate(zip(zs_q, (cs, sn, cs, sn), strict=True)):
-                sc.append(("torso_q", 4 * i + k, zq, _D2R * uq))
+            for k, (zq, fq) in enumerate(zip(zs_q, (COS, SIN, COS, SIN), strict=True)):
+                sc.append(("torso_q", 4 * i + k, zq, _D2R, fq))
         tz = np.r_[_range(Z.SHOULDER), _range(Z.HIP)]
         for a in range(6):  # torso_h2 (6, 2): cos 2f, sin 2f
-            sc += [("torso_h2", 2 * a, int(tz[a]), _D2R * c2)]
-            sc += [("torso_h2", 2 * a + 1, int(tz[a]), _D2R * s2)]
+            sc += [("torso_h2", 2 * a, int(tz[a]), _D2R, COS2)]
+            sc += [("torso_h2", 2 * a + 1, int(tz[a]), _D2R, SIN2)]
     for key, zs in (("axial", Z.AXIAL), ("axial_arm", Z.AXIAL_ARM)):  # femur, humerus (2, 3)
         if key in theta:  # const, cos f, sin f (deg)
             for i in range(2):
                 sc += [
-                    (key, 3 * i + k, zs.start + i, _D2R * u) for k, u in enumerate((one, cs, sn))
+                    (key, 3 * i + k, zs.start + i, _D2R, f) for k, f in enumerate((ONE, COS, SIN))
                 ]
     if dim == 3:
-        sc += [("tilt", 0, Z3.TILT.start, one), ("tilt", 1, Z3.TILT.start + 1, one)]
+        sc += [("tilt", 0, Z3.TILT.start, 1.0, ONE), ("tilt", 1, Z3.TILT.start + 1, 1.0, ONE)]
     else:
-        sc += [("az", 0, lay.AZIMUTH, one), ("el", 0, lay.ELEVATION, one)]
-    add(
-        [z for _, _, z, _ in sc],
-        jnp.stack([u for *_, u in sc], -1),
-        one[:, None],
-        [offset[k] + i for k, i, _, _ in sc],
-    )
+        sc += [("az", 0, lay.AZIMUTH, 1.0, ONE), ("el", 0, lay.ELEVATION, 1.0, ONE)]
+    F = jnp.stack(F, -1)
+    live = [p for p in sc if int(p[2]) in at]
+    dead.extend(offset[k] + i for k, i, zi, _, _ in sc if int(zi) not in at)
+    if live:
+        zd = list(dict.fromkeys(int(p[2]) for p in live))  # distinct z, first seen first
+        sel = np.array([zd.index(int(zi)) * F.shape[1] + f for _, _, zi, _, f in live])
+        coef = jnp.stack([jnp.asarray(c, F.dtype).reshape(()) for _, _, _, c, _ in live])
+        groups.append((np.array([at[zi] for zi in zd]), None, F, (sel, coef)))
+        order.extend(offset[k] + i for k, i, _, _, _ in live)
     order = np.asarray(order + dead)
     assert np.array_equal(np.sort(order), np.arange(o)), "parameter groups miss a leaf"
     pos = np.empty(o, dtype=int)
@@ -160,25 +172,45 @@ def param_groups(theta, data: FitData, zlive=None):
     return groups, pos
 
 
+def _n_params(group) -> int:
+    z, _, basis, sel = group
+    return len(z) * basis.shape[1] if sel is None else len(sel[0])
+
+
+def _select(x, sel, axis):
+    """A factored group's parameters out of its ``(i, k)`` products along ``axis``."""
+    if sel is None:
+        return x
+    rows, coef = sel
+    x = jnp.take(x, rows, axis=axis)
+    return x * (coef if axis == x.ndim - 1 or x.ndim == 1 else coef[:, None])
+
+
 def grouped_normal_matrix(groups, Mz, gz):
     """``sum_t A_t^T Mz_t A_t`` and ``sum_t A_t^T gz_t`` in group order: one small GEMM
-    over frames per pair of groups (``P^2 T`` multiply-adds in all)."""
+    over frames per pair of groups (``P^2 T`` multiply-adds in all); a factored group's
+    (:func:`param_groups`) rows are gathered from its ``(i, k)`` products and scaled."""
     T = Mz.shape[0]
-    us = [jnp.ones((T, len(z))) if u is None else u for z, u, _ in groups]
     rows, gs = [], []
-    for a, (za, _, ba) in enumerate(groups):
+    for a, (za, ua, ba, sa) in enumerate(groups):
         row = []
-        for b, (zb, _, bb) in enumerate(groups):
+        for b, (zb, ub, bb, sb) in enumerate(groups):
             if b < a:
                 row.append(None)
                 continue
-            Mab = Mz[:, za][:, :, zb] * us[a][:, :, None] * us[b][:, None, :]
+            Mab = Mz[:, za][:, :, zb]
+            if ua is not None:
+                Mab = Mab * ua[:, :, None]
+            if ub is not None:
+                Mab = Mab * ub[:, None, :]
             Bab = (ba[:, :, None] * bb[:, None, :]).reshape(T, -1)
             na, nb_, ka, kb = len(za), len(zb), ba.shape[1], bb.shape[1]
             blk = (Mab.reshape(T, -1).T @ Bab).reshape(na, nb_, ka, kb)
-            row.append(blk.transpose(0, 2, 1, 3).reshape(na * ka, nb_ * kb))
+            blk = blk.transpose(0, 2, 1, 3).reshape(na * ka, nb_ * kb)
+            row.append(_select(_select(blk, sa, 0), sb, 1))
         rows.append(row)
-        gs.append(jnp.einsum("ti,tk->ik", gz[:, za] * us[a], ba).reshape(-1))
+        gu = gz[:, za] if ua is None else gz[:, za] * ua
+        gs.append(_select(jnp.einsum("ti,tk->ik", gu, ba).reshape(-1), sa, 0))
     n = len(groups)
     full = [[rows[a][b] if b >= a else rows[b][a].T for b in range(n)] for a in range(n)]
     return jnp.block(full), jnp.concatenate(gs)
@@ -197,7 +229,7 @@ def _folded_rows(theta, data: FitData, delta):
     ji = np.asarray(joints)
     r, row = weighted_residuals(y, data.obs[:, ji], data.w[:, ji], data.unit, delta)
     Jz = Jz.reshape(n, -1, len(zlive))
-    J_phi = jnp.einsum("trk,tk->tr", Jz, dz_dphi(theta, data, nz)[:, zlive])
+    J_phi = jnp.einsum("trk,tk->tr", Jz, dz_dphi(theta, data, nz, zlive))
     Jx = jnp.concatenate([Jz, J_phi[..., None]], -1) * row.reshape(n, -1, 1)  # (T, R, nl+1)
     return r, Jx, zlive, joints, y.shape
 
@@ -211,9 +243,9 @@ def frame_scores(theta, data: FitData, delta=0.0):
     gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
     groups, pos = param_groups(theta, data, zlive)
     S = []
-    for za, u, ba in groups:
+    for za, u, ba, sel in groups:
         gu = gz[:, za] if u is None else gz[:, za] * u
-        S.append((gu[:, :, None] * ba[:, None, :]).reshape(n, -1))
+        S.append(_select((gu[:, :, None] * ba[:, None, :]).reshape(n, -1), sel, 1))
     S = jnp.concatenate(S, -1)
     S = jnp.pad(S, ((0, 0), (0, pos.size - S.shape[1])))
     return S[:, pos]
@@ -234,7 +266,7 @@ def group_order(theta, data: FitData):
     live: the solver then works in ravel order, as :func:`normal_equations`)."""
     _, _, zlive = joint_selection(data)
     groups, pos_g = param_groups(theta, data, zlive)
-    n_live = sum(len(z) * b.shape[1] for z, _, b in groups)
+    n_live = sum(_n_params(g) for g in groups)
     return np.argsort(_solver_order(pos_g, n_live)), n_live
 
 
