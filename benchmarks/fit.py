@@ -53,10 +53,22 @@ def _pin(core=None):
     return c
 
 
+def _xla_flags():
+    """XLA flags for pinned single-core runs (before jax is imported; the 2-core batch's
+    spawned workers inherit the environment): Eigen's intra-op thread pool off.  Pinned
+    to one core, its threads only time-slice that core: the torso-only ``lax.map`` ran
+    ~12 % faster per LM evaluation without it (``benchmarks/README.md``, batch2).  Not
+    set with ``--no-pin``, nor over an ``XLA_FLAGS`` that already names it."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_multi_thread_eigen" not in flags:
+        os.environ["XLA_FLAGS"] = (flags + " --xla_cpu_multi_thread_eigen=false").strip()
+
+
 # the cores this process may use, read before it pins itself (children inherit the pin)
 _ALL_CPUS = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else [0]
 if __name__ == "__main__" and "--no-pin" not in sys.argv:
     _PINNED = _pin()
+    _xla_flags()
 else:
     _PINNED = None
 
@@ -634,6 +646,7 @@ def main(argv=None):
         "mode": "quick" if q else "full",
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         "pinned_core": _PINNED,
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
     }
     _log("versions:", {k: info[k] for k in ("jax", "jaxlib", "optimistix", "scipy", "cpu_count")})
     t_all = time.perf_counter()
