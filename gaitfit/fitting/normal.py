@@ -186,6 +186,28 @@ def _select(x, sel, axis):
     return x * (coef if axis == x.ndim - 1 or x.ndim == 1 else coef[:, None])
 
 
+def _diagonal_block(Mz, z, u, basis, sel):
+    """A group's own block of :func:`grouped_normal_matrix`: the GEMM over the pairs
+    ``i <= j`` of its z and ``k <= l`` of its time courses only (the block is
+    symmetric in both: ~1/4 of the products), the block gathered from them."""
+    n, K = len(z), basis.shape[1]
+    iu, ju = np.triu_indices(n)
+    ku, lu = np.triu_indices(K)
+    M = Mz[:, z[iu], z[ju]]
+    if u is not None:
+        M = M * u[:, iu] * u[:, ju]
+    C = (M.T @ (basis[:, ku] * basis[:, lu])).reshape(-1)  # (pairs i<=j) x (pairs k<=l)
+    pz, pk = np.empty((n, n), int), np.empty((K, K), int)
+    pz[iu, ju] = pz[ju, iu] = np.arange(iu.size)
+    pk[ku, lu] = pk[lu, ku] = np.arange(ku.size)
+    rows = np.arange(n * K) if sel is None else np.asarray(sel[0])
+    i, k = rows // K, rows % K
+    blk = C[pz[i[:, None], i[None, :]] * ku.size + pk[k[:, None], k[None, :]]]
+    if sel is not None:
+        blk = blk * sel[1][:, None] * sel[1][None, :]
+    return blk
+
+
 def grouped_normal_matrix(groups, Mz, gz):
     """``sum_t A_t^T Mz_t A_t`` and ``sum_t A_t^T gz_t`` in group order: one small GEMM
     over frames per pair of groups (``P^2 T`` multiply-adds in all); a factored group's
@@ -197,6 +219,9 @@ def grouped_normal_matrix(groups, Mz, gz):
         for b, (zb, ub, bb, sb) in enumerate(groups):
             if b < a:
                 row.append(None)
+                continue
+            if b == a:
+                row.append(_diagonal_block(Mz, za, ua, ba, sa))
                 continue
             Mab = Mz[:, za][:, :, zb]
             if ua is not None:
