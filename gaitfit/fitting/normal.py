@@ -92,15 +92,14 @@ def param_groups(theta, data: FitData, zlive=None):
 
     # limb (8, 2, kl): z = LIMB + (2 m + a), parameter (i, k) is already ravel order
     add(_range(Z.LIMB), None, _D2R * basis, offset["limb"] + np.arange(16 * kl))
-    # path (nb, dim): parameter (i = axis c, k = knot) is ravel index k * dim + c
-    add(
-        _range(lay.PATH),
-        None,
-        B,
-        offset["path"] + np.arange(nb)[None, :] * dim + np.arange(dim)[:, None],
-    )
+    # path (nb, dim): parameter (i = axis c, k = knot) is ravel index k * dim + c; the
+    # 3D heading (nb,) shares the B-spline basis: one group (fewer pairs of groups)
+    z_b = _range(lay.PATH)
+    idx_b = offset["path"] + np.arange(nb)[None, :] * dim + np.arange(dim)[:, None]
     if dim == 3:
-        add([Z3.HEADING], None, B, offset["heading"] + np.arange(nb))
+        z_b = np.r_[z_b, Z3.HEADING]
+        idx_b = np.concatenate([idx_b, offset["heading"] + np.arange(nb)[None, :]])
+    add(z_b, None, B, idx_b)
     add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
     add(
         [nz],
