@@ -196,6 +196,30 @@ def test_folded_normal_equations_match_the_dense_jacobian(dim, delta):
         assert fd == pytest.approx(2 * g[i], rel=1e-4, abs=1e-6 * np.abs(g).max())
 
 
+@pytest.mark.parametrize("joints", [None, ("r_shoulder", "l_shoulder", "r_hip", "l_hip")])
+def test_frame_scores_sum_to_the_data_gradient(joints):
+    # the HAC covariance's per-frame scores (normal.frame_scores, through the factored
+    # scalars' group) add up to the gradient of normal_equations less the priors' part,
+    # also on a joint subset (dead parameters: zero scores)
+    from gaitfit.fitting.normal import frame_scores
+    from gaitfit.fitting.objective import prior_terms
+
+    tr = synthesize(pattern("0.90-0.25"), fps=30, cycles=1.3)
+    theta, data, *_ = F.setup_3d(tr, joints, 35 / 30, 1, F.FitOptions())
+    rng = np.random.default_rng(8)
+    theta["torso_q"] = rng.normal(size=(2, 4)) * 3.0
+    theta["torso_h2"] = rng.normal(size=(6, 2)) * 2.0
+    data, theta, *_ = F.pad_data(data, theta)
+    jd, th = F.to_jnp(data), F.to_jnp(theta)
+    prior = F.make_prior(theta, 1.0, int(np.sum(data.w)) * 3)
+    g = np.asarray(jax.jit(F.normal_equations)(th, jd, prior, jnp.asarray(0.0))[2])
+    c, pr = prior_terms(th, prior)
+    S = np.asarray(jax.jit(frame_scores)(th, jd))
+    np.testing.assert_allclose(
+        S.sum(0), g - np.asarray(c * pr), rtol=0, atol=1e-12 * np.abs(g).max()
+    )
+
+
 @pytest.mark.parametrize("name", PATTERNS)
 def test_3d_nine_patterns_acceptance(name):
     # issue 4: noise 1 % of torso (3D RMS), random orientation, millimetres;
