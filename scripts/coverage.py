@@ -22,6 +22,16 @@ from gaitfit.errors import GaitfitError
 INDICES = ("cm", "torsion_ratio", "shoulder_yaw", "hip_yaw")
 
 
+def _truths(w) -> dict:
+    """The true indices of a :class:`~gaitfit.model.realistic.RealisticWalker`."""
+    return {
+        "cm": w.cm,
+        "torsion_ratio": w.torsion_ratio,
+        "shoulder_yaw": w.shoulder_yaw,
+        "hip_yaw": w.hip_yaw,
+    }
+
+
 def _entry(res, name):
     e = {
         "cm": res.indices["cm"],
@@ -51,12 +61,7 @@ def run_trials(n: int, seed: int = 0, noise_mm: float = 5.0, fps: float = 30.0) 
             positions=pos, times=tr.times, joints=tr.joints, fps=fps, units="mm", coords="world"
         )
         res = fit(tr, up=1)
-        truth = {
-            "cm": w.cm,
-            "torsion_ratio": w.torsion_ratio,
-            "shoulder_yaw": w.shoulder_yaw,
-            "hip_yaw": w.hip_yaw,
-        }
+        truth = _truths(w)
         for k in INDICES:
             out[k].append((*_entry(res, k), truth[k]))
     return {k: np.asarray(v) for k, v in out.items()}
@@ -80,12 +85,7 @@ def run_views(
     for _ in range(n):
         w = random_walker(rng)
         t3 = realistic_trajectory(w, fps=fps, duration_s=4.5)
-        truth = {
-            "cm": w.cm,
-            "torsion_ratio": w.torsion_ratio,
-            "shoulder_yaw": w.shoulder_yaw,
-            "hip_yaw": w.hip_yaw,
-        }
+        truth = _truths(w)
         for az in azimuths:
             img = render_truth(t3, Camera(azimuth_deg=float(az), image_size=(640, 480)))
             pos = np.asarray(img.positions, float)

@@ -67,6 +67,19 @@ def projected(traj3d: Trajectory, az: float, el: float, noise_px: float, seed: i
     )
 
 
+def every_nth(traj: Trajectory, stride: int) -> Trajectory:
+    """Every ``stride``-th frame (a 120 Hz recording at 30 fps: ``stride`` 4)."""
+    if stride <= 1:
+        return traj
+    return Trajectory(
+        positions=np.asarray(traj.positions)[::stride],
+        times=np.asarray(traj.times)[::stride],
+        fps=traj.fps / stride,
+        units=traj.units,
+        coords=traj.coords,
+    )
+
+
 def _z(est, truth):
     v, s = est.get("value"), est.get("stderr")
     if v is None:
@@ -126,15 +139,7 @@ def validate_video(paths, azimuths, noises, occlusions, known_modes, stride=1, l
 
     rows = []
     for path in paths:
-        t3 = read_trajectory(path)
-        if stride > 1:  # a video's frame rate (120 Hz mocap -> 30 fps)
-            t3 = Trajectory(
-                positions=np.asarray(t3.positions)[::stride],
-                times=np.asarray(t3.times)[::stride],
-                fps=t3.fps / stride,
-                units=t3.units,
-                coords=t3.coords,
-            )
+        t3 = every_nth(read_trajectory(path), stride)
         try:
             ref = direct_indices(t3)
         except GaitfitError:  # e.g. 131_01: standing and stylised moves around the walk
@@ -277,14 +282,7 @@ def sweep_cmu(names, azimuths, noise_px, prior, known_modes, fps=30.0):
     rows = []
     for name in names:
         t3 = read_trajectory(d / name).canonical()
-        stride = max(1, int(round(t3.fps / fps)))  # a video's frame rate
-        t3 = Trajectory(
-            positions=np.asarray(t3.positions)[::stride],
-            times=np.asarray(t3.times)[::stride],
-            fps=t3.fps / stride,
-            units=t3.units,
-            coords=t3.coords,
-        )
+        t3 = every_nth(t3, max(1, int(round(t3.fps / fps))))  # a video's frame rate
         ref = direct_indices(t3)
         ref_cm, ref_tr = ref["cm"]["value"], ref["torsion_ratio"]["value"]
         stem = Path(name).stem
