@@ -204,12 +204,6 @@ def _population_refit(run: Run, pb: Problem, opts: FitOptions) -> tuple[Run, Pro
     return r2._replace(steps=run.steps + r2.steps), pb
 
 
-def _near_view(starts: list, theta, tol_deg: float = 25.0) -> list:
-    """The starts whose azimuth lies within ``tol_deg`` of ``theta``'s (mod 360)."""
-    a0 = float(theta["az"])
-    return [s for s in starts if abs(normalize_azimuth(float(s["az"]) - a0)) < tol_deg]
-
-
 #: the thesis model's residual lag-1 autocorrelation above which a 2D fit tries the
 #: flexible model (the :class:`~.diagnostics.CorrelatedResiduals` threshold)
 RHO_FLEXIBLE = 0.5
@@ -344,10 +338,11 @@ def fit(
             azimuth_deg=azimuth_deg,
             elevation_deg=elevation_deg,
         )
-        # the thesis model's answer, plus the flexible problem's own starts at its view
-        # (the azimuth search is the thesis stage's: the whole grid here tripled a real
-        # walk's fit time, benchmarks/end_to_end.py)
-        pb_f = pb_f._replace(starts=[with_flex(run.theta), *_near_view(pb_f.starts, run.theta)])
+        # its own multi-start plus the thesis model's answer as one more start (only the
+        # starts at the thesis stage's view, which costs a real walk half the fit time,
+        # lost 07_01 and 39_10 at 60 deg with the view fitted: -1 -> +35 %, -9 -> +40 %;
+        # docs/video_validation.md)
+        pb_f = pb_f._replace(starts=[*pb_f.starts, with_flex(run.theta)])
         _, run_f = _multistart(pb_f, opts)
         run_f, pb_f = _population_refit(run_f._replace(steps=run.steps + run_f.steps), pb_f, opts)
         if flexible_wins(run, run_f, pb):
