@@ -28,7 +28,7 @@ from . import diagnostics as dg
 from .forward import walker_of
 from .lines import heading_projector, line_amplitudes_and_grad
 from .normal import frame_scores
-from .objective import add_prior
+from .objective import prior_vectors
 from .problem import FitData
 
 __all__ = [
@@ -83,7 +83,7 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None, pri
     stderr through rounding: 07_01's shoulder yaw 4.5 +- 3.2 deg against +- 0.4).
 
     ``prior_h`` (flat, the priors' Gauss-Newton diagonal ``c^2`` of
-    :func:`~.objective.add_prior`; 2D fits): the posterior covariance
+    :func:`~.objective.prior_vectors`; 2D fits): the posterior covariance
     ``s^2 k (Hd + k prior_h)^-1``: the data's information deflated by the lag-1
     inflation ``k``, the priors' not, over the parameters some datum depends on.  In 2D the flexible leaves are
     held by the population prior of real walkers, not by the image (a single view
@@ -366,9 +366,8 @@ def assess(
     scores = _scores(jax.tree.map(jnp.asarray, th), data) if hac else None
     prior_h = None
     if prior is not None:
-        thj = jax.tree.map(jnp.asarray, th)
-        H0 = jnp.zeros((J.shape[0], J.shape[0]))
-        prior_h = np.diag(np.asarray(add_prior(thj, prior, H0, jnp.zeros(J.shape[0]))[0]))
+        c, _ = prior_vectors(jax.tree.map(jnp.asarray, th), prior)
+        prior_h = np.asarray(c) ** 2
     cov, flat, rho, sigma, active = covariance(th, data, J, r, T_real, dim, scores, prior_h)
     lines = None
     if dim == 3:
