@@ -342,7 +342,7 @@ def fit(
         # starts at the thesis stage's view, which costs a real walk half the fit time,
         # lost 07_01 and 39_10 at 60 deg with the view fitted: -1 -> +35 %, -9 -> +40 %;
         # docs/video_validation.md)
-        pb_f = pb_f._replace(starts=[*pb_f.starts, with_flex(run.theta)])
+        pb_f = pb_f._replace(starts=[*pb_f.starts, with_flex(run.theta, dim=2)])
         _, run_f = _multistart(pb_f, opts)
         run_f, pb_f = _population_refit(run_f._replace(steps=run.steps + run_f.steps), pb_f, opts)
         if flexible_wins(run, run_f, pb):

@@ -77,10 +77,19 @@ def walker_of(theta) -> WalkerParams:
 #: cos 2f, sin 2f (deg): the second harmonic; ``axial`` (2, 3) rows right, left femur;
 #: columns const, cos f, sin f (deg): the femurs' axial rotation (z ``AXIAL``);
 #: ``axial_arm`` (2, 3) the same for the right and left humerus (z ``AXIAL_ARM``);
+#: ``axial_h2`` (2, 2) rows right, left femur; columns cos 2f, sin 2f (deg): the femurs'
+#: axial rotation's second harmonic (it undoes the hip yaw's whole time course, and
+#: real hip yaw carries a second harmonic; without it the legs pulled the fitted hip yaw
+#: low, see docs/conventions.md);
+#: ``torso_c`` (2,) (3D only): the hip line's constant roll and yaw (deg) relative to
+#: the shoulder line's (whose own are the body tilt's and the heading's): a pelvis held
+#: a few degrees twisted or tipped against the upper body (CMU 08_02's hip line sits
+#: 7 deg off square); without it the constant misfit leaked into the first harmonic of
+#: a 2-3 cycle walk (docs/conventions.md);
 #: ``seg_asym`` (4,): femur, tibia, humerus, ulna asymmetry ``d`` (right ``L (1 + d)``,
 #: left ``L (1 - d)``; z ``ASYM``).  All zero
 #: is the thesis's walker (Table 2, Table 3's y = 0) exactly.
-FLEX_KEYS = ("torso_q", "torso_h2", "axial", "axial_arm", "seg_asym")
+FLEX_KEYS = ("torso_q", "torso_h2", "torso_c", "axial", "axial_h2", "axial_arm", "seg_asym")
 
 # The gait phase's origin is left to the limbs (their prior is Table 3 at phase 0): all
 # quadrature terms are free.  Holding the hip yaw's at 0 instead (the phase origin at the
@@ -93,12 +102,17 @@ _AXIAL_KEYS = ("axial", "axial_arm")  # z AXIAL, AXIAL_ARM (contiguous)
 _Z_AX = slice(ZLayout.AXIAL.start, ZLayout.AXIAL_ARM.stop)
 
 
-def with_flex(theta) -> dict:
-    """``theta`` with the flexible torso leaves added (zero: the thesis's walker)."""
+def with_flex(theta, dim: int = 3) -> dict:
+    """``theta`` with the flexible torso leaves added (zero: the thesis's walker);
+    ``torso_c`` in 3D only (one view cannot tell a constant line yaw from the line's
+    width: docs/conventions.md "What one view can say")."""
     th = dict(theta)
+    if dim == 3:
+        th.setdefault("torso_c", np.zeros(2))
     th.setdefault("torso_q", np.zeros((2, 4)))
     th.setdefault("torso_h2", np.zeros((6, 2)))
     th.setdefault("axial", np.zeros((2, 3)))
+    th.setdefault("axial_h2", np.zeros((2, 2)))
     th.setdefault("axial_arm", np.zeros((2, 3)))
     th.setdefault("seg_asym", np.zeros(4))
     return th
@@ -106,12 +120,16 @@ def with_flex(theta) -> dict:
 
 def axial_angles(theta, phi):
     """(T, 4) axial angles in deg: right, left femur (``axial``), right, left humerus
-    (``axial_arm``), each ``const + c cos f + s sin f`` (zero where the leaf is absent;
-    Table 3's y = 0)."""
+    (``axial_arm``), each ``const + c cos f + s sin f``, the femurs' plus
+    ``axial_h2``'s ``c2 cos 2f + s2 sin 2f`` (zero where a leaf is absent; Table 3's
+    y = 0)."""
     w = TWO_PI * phi
     b = jnp.stack([jnp.ones_like(w), jnp.cos(w), jnp.sin(w)], -1)
     zero = jnp.zeros(phi.shape + (2,))
-    return jnp.concatenate([b @ theta[k].T if k in theta else zero for k in _AXIAL_KEYS], -1)
+    ang = [b @ theta[k].T if k in theta else zero for k in _AXIAL_KEYS]
+    if "axial_h2" in theta:
+        ang[0] = ang[0] + jnp.stack([jnp.cos(2 * w), jnp.sin(2 * w)], -1) @ theta["axial_h2"].T
+    return jnp.concatenate(ang, -1)
 
 
 def torso_angles(theta, phi):
@@ -134,6 +152,9 @@ def torso_angles(theta, phi):
         ang = ang + jnp.stack(add[0] + add[1], -1)
         c2 = theta["torso_h2"]
         ang = ang + jnp.cos(2 * w)[:, None] * c2[:, 0] + jnp.sin(2 * w)[:, None] * c2[:, 1]
+    if "torso_c" in theta:  # the hip line's constant roll and yaw
+        c = theta["torso_c"]
+        ang = ang + jnp.concatenate([jnp.zeros(3, c.dtype), c, jnp.zeros(1, c.dtype)])
     return ang
 
 

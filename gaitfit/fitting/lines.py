@@ -29,6 +29,7 @@ __all__ = [
     "N_PHASE",
     "LINE_LEAVES",
     "heading_projector",
+    "heading_wobble",
     "line_amplitudes",
     "line_amplitudes_and_grad",
 ]
@@ -38,7 +39,7 @@ __all__ = [
 N_PHASE = 32
 
 #: the leaves the line amplitudes depend on (3D fits)
-LINE_LEAVES = ("rot_s", "rot_h", "torso_q", "torso_h2", "tilt", "heading")
+LINE_LEAVES = ("rot_s", "rot_h", "torso_q", "torso_h2", "torso_c", "tilt", "heading")
 
 _EZ = jnp.array([0.0, 0.0, 1.0])  # body lateral (the lines' rest direction)
 _EX = jnp.array([1.0, 0.0, 0.0])  # body forward
@@ -55,19 +56,38 @@ def _norm(c):
     return jnp.sqrt(c @ c + 1e-300)
 
 
-def heading_projector(B, t, phi) -> np.ndarray:
-    """(2, nb): maps the heading spline coefficients to the first-harmonic (cos, sin)
-    components, at the gait phase ``phi`` (T,), of the heading over the fitted frames
-    (``B`` (T, nb), times ``t``), after a cubic trend: the whole body's yaw wobble, which
-    turns both lines (the direct estimator measures yaw from the smooth path direction).
-    The phase is taken at its fitted value (its effect on the projector is second order).
-    """
+def heading_wobble(B, t, phi, psi=None, trend_deg: int = 3):
+    """The heading's wobble at the gait frequency, relative to the walking direction:
+    ``(proj (2, nb), w0 (2,))`` with first-harmonic (cos, sin) components, at the gait
+    phase ``phi`` (T,), of ``heading(t) - psi(t)`` equal to ``proj @ heading + w0``
+    (``B`` (T, nb) the heading spline's basis over the fitted frames, times ``t``).
+
+    The components are those of the direct estimator's regression
+    (:func:`gaitfit.direct.direct_indices`: a polynomial trend of degree ``trend_deg``
+    and harmonics 1-2 of the gait frequency), so that a yaw read about the walking
+    direction ``psi`` (rad; the fitted walker's own path direction, ``None``: a trend
+    only) is the fitted line's periodic yaw plus this wobble: on a short real walk
+    the fitted facing spline and the path direction part by a few degrees along a
+    curve that such a regression partly reads as a first harmonic (CMU 35_01: 0.68 deg
+    added to the shoulder yaw and taken from the hip yaw's, docs/conventions.md).
+    The phase is taken at its fitted value (its effect here is second order)."""
+    t = np.asarray(t, float)
     u = (t - t.min()) / max(float(np.ptp(t)), 1e-12) * 2.0 - 1.0
-    X = np.stack([np.ones_like(u), u, u**2, u**3, np.cos(TWO_PI * phi), np.sin(TWO_PI * phi)], -1)
-    return np.linalg.pinv(X)[4:6] @ B
+    w = TWO_PI * np.asarray(phi, float)
+    cols = [u**k for k in range(int(trend_deg) + 1)]
+    cols += [np.cos(w), np.sin(w), np.cos(2 * w), np.sin(2 * w)]
+    P = np.linalg.pinv(np.stack(cols, -1))[int(trend_deg) + 1 : int(trend_deg) + 3]
+    w0 = np.zeros(2) if psi is None else -P @ np.asarray(psi, float)
+    return P @ np.asarray(B, float), w0
 
 
-def line_amplitudes(leaves: dict, bbar, proj, R_align, travel):
+def heading_projector(B, t, phi) -> np.ndarray:
+    """(2, nb): :func:`heading_wobble`'s ``proj`` with a cubic trend (the heading's own
+    wobble at the gait frequency, no walking direction)."""
+    return heading_wobble(B, t, phi)[0]
+
+
+def line_amplitudes(leaves: dict, bbar, proj, R_align, travel, w0=None):
     """(4,) first-harmonic amplitudes in degrees: shoulder roll, shoulder yaw, hip roll,
     hip yaw.
 
@@ -77,7 +97,9 @@ def line_amplitudes(leaves: dict, bbar, proj, R_align, travel):
     the heading's own wobble at the gait frequency, added to both yaws (``R_y(d) e_z``
     turns a line's horizontal angle by ``d``); ``R_align`` (3, 3): the problem's axes;
     ``travel`` (3,): the unit direction of travel in data axes (the fitted path's
-    displacement), or zeros for a walker that does not travel (then its facing).
+    displacement), or zeros for a walker that does not travel (then its facing);
+    ``w0`` (2,): :func:`heading_wobble`'s offset (the walking direction's part; default
+    none).
 
     The frame is the direct estimator's (:func:`gaitfit.direct.walking_up`): up is the
     model's body vertical ``R_align tilt e_y`` without its component along the travel
@@ -103,7 +125,7 @@ def line_amplitudes(leaves: dict, bbar, proj, R_align, travel):
         yaw = jnp.arctan2(v @ f, v @ r)
         return roll, yaw
 
-    wobble = proj @ leaves["heading"]
+    wobble = proj @ leaves["heading"] + (0.0 if w0 is None else w0)
     out = []
     for part in (ang[:, 0:3], ang[:, 3:6]):
         roll, yaw = jax.vmap(angles)(part)
@@ -117,14 +139,17 @@ _value_and_jac = jax.jit(
 
 
 def line_amplitudes_and_grad(
-    th: dict, bbar, proj, R_align=None, travel=None
+    th: dict, bbar, proj, R_align=None, travel=None, w0=None
 ) -> tuple[np.ndarray, dict]:
     """:func:`line_amplitudes` of a fitted ``th`` (numpy) and its Jacobian per leaf
     (``{leaf: (4, leaf.size)}``, ravel order); ``R_align`` default the identity,
-    ``travel`` default none (the facing)."""
-    leaves = {k: jnp.asarray(th[k], dtype=float) for k in LINE_LEAVES}
+    ``travel`` default none (the facing), ``w0`` default zeros (held fixed: the
+    walking direction's part of the wobble, as the direct estimator holds its heading
+    fixed)."""
+    leaves = {k: jnp.asarray(th[k], dtype=float) for k in LINE_LEAVES if k in th}
     R = np.eye(3) if R_align is None else np.asarray(R_align, float)
     tv = np.zeros(3) if travel is None else np.asarray(travel, float)
-    args = [jnp.asarray(x, dtype=float) for x in (bbar, proj, R, tv)]
+    w0 = np.zeros(2) if w0 is None else np.asarray(w0, float)
+    args = [jnp.asarray(x, dtype=float) for x in (bbar, proj, R, tv, w0)]
     val, jac = _value_and_jac(leaves, *args)
     return np.asarray(val), {k: np.asarray(v).reshape(4, -1) for k, v in jac.items()}

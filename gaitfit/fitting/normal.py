@@ -151,6 +151,14 @@ def param_groups(theta, data: FitData, zlive=None):
                 sc += [
                     (key, 3 * i + k, zs.start + i, _D2R, f) for k, f in enumerate((ONE, COS, SIN))
                 ]
+    if "torso_c" in theta:  # (2,): the hip line's constant roll, yaw
+        sc += [("torso_c", 0, hp, _D2R, ONE), ("torso_c", 1, hp + 1, _D2R, ONE)]
+    if "axial_h2" in theta:  # (2, 2): femur cos 2f, sin 2f (with torso_q: F has them)
+        for i in range(2):
+            sc += [
+                ("axial_h2", 2 * i + k, Z.AXIAL.start + i, _D2R, f)
+                for k, f in ((0, COS2), (1, SIN2))
+            ]
     if dim == 3:
         sc += [("tilt", 0, Z3.TILT.start, 1.0, ONE), ("tilt", 1, Z3.TILT.start + 1, 1.0, ONE)]
     else:

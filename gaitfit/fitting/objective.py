@@ -55,8 +55,12 @@ PRIOR_SD = {
     # pair is barely seen, far wider than real gait needs (CMU: 1-4 deg)
     "torso_q": 10.0,
     "torso_h2": 5.0,
+    # the hip line's constant roll and yaw against the shoulders' (3D): real 0-8 deg
+    "torso_c": 10.0,
     # femur axial rotation (deg, mean 0 = Table 3's y = 0); real walkers 5-10 deg
     "axial": 15.0,
+    # its second harmonic (deg, mean 0): real hip yaw's second harmonic is ~1 deg
+    "axial_h2": 5.0,
     # humerus axial rotation (deg, mean 0 = Table 3's y = 0): the arm's swing plane
     # turned about the shoulder girdle's vertical.  With elbow and wrist as points it is
     # matched frame by frame by the humerus's flexion/abduction and the forearm's
@@ -119,7 +123,7 @@ def prior_residuals(theta, prior: Prior):
     pop = prior.pop_mean or {}
     r_flex = [
         theta[k].reshape(-1) / sd[k]
-        for k in ("torso_q", "torso_h2", "axial", "axial_arm", "seg_asym")
+        for k in ("torso_q", "torso_h2", "torso_c", "axial", "axial_h2", "axial_arm", "seg_asym")
         if k in theta and k not in pop
     ]
     r_flex += [theta[k][2:3] / sd["pitch"] for k in ("rot_s", "rot_h")]
@@ -209,7 +213,9 @@ def prior_vectors(theta, prior: Prior):
         "log_h",
         "torso_q",
         "torso_h2",
+        "torso_c",
         "axial",
+        "axial_h2",
         "axial_arm",
         "seg_asym",
     ):

@@ -76,12 +76,19 @@ def predict_and_jac(theta, data: FitData):
         )
         b2 = jnp.stack([jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)], -1)
         blocks["torso_h2"] = jnp.einsum("tjda,tk->tjdak", Jt, b2).reshape(lead + (-1,))
+    if "torso_c" in theta:  # the hip line's constant roll and yaw
+        blocks["torso_c"] = d2r * Jz[..., Z.HIP][..., :2]
     if "seg_asym" in theta:
         blocks["seg_asym"] = Jz[..., Z.ASYM]
     b3 = d2r * jnp.stack([jnp.ones_like(cs), cs, sn], -1)
     for key, zs in (("axial", Z.AXIAL), ("axial_arm", Z.AXIAL_ARM)):  # femur, humerus
         if key in theta:
             blocks[key] = jnp.einsum("tjda,tk->tjdak", Jz[..., zs], b3).reshape(lead + (-1,))
+    if "axial_h2" in theta:  # femur second harmonic
+        b2f = d2r * jnp.stack([jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)], -1)
+        blocks["axial_h2"] = jnp.einsum("tjda,tk->tjdak", Jz[..., Z.AXIAL], b2f).reshape(
+            lead + (-1,)
+        )
     if dim == 3:
         blocks["heading"] = Jz[..., Z3.HEADING][..., None] * B[:, None, None, :]
         blocks["tilt"] = Jz[..., Z3.TILT]

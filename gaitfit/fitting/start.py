@@ -516,7 +516,7 @@ def setup_2d(traj, joints, period_s, opts: FitOptions, azimuth_hint=None):
     # the flexible analysis model (issue 14), its leaves held by the population prior
     # of real walkers (:mod:`.population`, :func:`~.objective.make_prior`)
     if opts.population_prior is True:
-        theta = with_flex(theta)
+        theta = with_flex(theta, dim=2)
     data = _fit_data(pos, valid, times, B, L0, np.eye(3))
     theta["phase"] = (phase + times[0] / period) % 1.0
     return theta, data, diags, {"moving_x": moving_x, "fwd_sign": fwd_sign, "L0": L0}

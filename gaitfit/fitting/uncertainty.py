@@ -20,13 +20,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..core.rotations import tilt_np
 from ..core.trajectory import JOINT_INDEX as _J
+from ..direct import local_heading, walking_up
 from ..errors import GaitfitError
 from ..indices import cutting_torsion_index
 from ..model.walker import body_joints
 from . import diagnostics as dg
-from .forward import walker_of
-from .lines import heading_projector, line_amplitudes_and_grad
+from .forward import predict, walker_of
+from .lines import heading_wobble, line_amplitudes_and_grad
 from .normal import frame_scores
 from .objective import prior_vectors
 from .problem import FitData
@@ -153,6 +155,32 @@ def first_harmonic(th, part: str, axis: int) -> tuple[float, dict]:
     if A < 1e-12:
         return 0.0, {("rot_" + part, axis): 1.0}
     return A, {("rot_" + part, axis): a / A, ("torso_q", 4 * row + axis): q / A}
+
+
+def _trend_degree(t, lT) -> int:
+    """The direct estimator's trend degree for these frames (``min(3, cycles // 2)``,
+    :func:`gaitfit.direct.direct_indices`)."""
+    return int(min(3, (float(np.ptp(t)) / math.exp(float(lT))) // 2))
+
+
+def walking_direction(th, data: FitData, T_real: int):
+    """(T_real,) the fitted walker's walking direction (rad) about the model's body
+    vertical, in the heading's convention (``rot_y(psi) e_x`` in the axes
+    ``R_align tilt``): the direct estimator's local heading
+    (:func:`gaitfit.direct.local_heading`, the derivative of a smooth fit to the
+    pelvis path) of the model's own predicted joints, so that the fitted yaws are read
+    about the walking direction as the direct ones are (DESIGN.md: "the heading
+    removed"), not about the fitted facing spline.  ``None`` where it cannot be found
+    (then the yaws are read about the facing's trend)."""
+    pred = np.asarray(predict(jax.tree.map(jnp.asarray, th), data))[:T_real]
+    t = np.asarray(data.t)[:T_real]
+    try:
+        f, _ = local_heading(pred, t, math.exp(float(th["log_T"])), walking_up(pred))
+    except GaitfitError:
+        return None
+    A = np.asarray(data.R_align) @ tilt_np(*(float(x) for x in np.asarray(th["tilt"])))
+    fl = f @ A  # A^T f per frame; rot_y(psi) e_x = (cos psi, 0, -sin psi)
+    return np.unwrap(np.arctan2(-fl[:, 2], fl[:, 0]))
 
 
 def derived(th, flat_size: int, lines=None) -> tuple[dict, np.ndarray]:
@@ -377,7 +405,10 @@ def assess(
         move = (B[-1] - B[0]) @ path
         L = math.exp(float(th["log_L"]))  # data units per torso
         travel = move / np.linalg.norm(move) if np.linalg.norm(move) > L else np.zeros(3)
-        lines = (B.mean(axis=0), heading_projector(B, t, phi), np.asarray(data.R_align), travel)
+        proj, w0 = heading_wobble(
+            B, t, phi, walking_direction(th, data, T_real), _trend_degree(t, lT=th["log_T"])
+        )
+        lines = (B.mean(axis=0), proj, np.asarray(data.R_align), travel, w0)
     vals, jac = derived(th, flat.size, lines)
     se_all = np.sqrt(np.clip(np.diag(jac @ cov @ jac.T), 0, None))
     if scores is not None:

@@ -64,8 +64,9 @@ def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
     ``z[0:3]`` shoulder (roll, yaw, pitch), ``z[3:6]`` hip, ``z[6:22]`` limb angles
     (8 segments x (x, z), Table 3 signs), ``z[22]`` s, ``z[23]`` h, ``z[24:28]`` femur,
     tibia, humerus, ulna, ``z[28:30]`` head (up, forward), ``z[30:32]`` the right and
-    left femur's axial rotation (about the pelvis's vertical through the hip joint,
-    before Table 3's flexion/abduction; 0 = Table 3, where the legs yaw with the pelvis),
+    left femur's axial rotation (about the body's vertical through the hip joint, after
+    the pelvis's rotation and Table 3's flexion/abduction: ``R_y(g) R_pelvis R_limb``;
+    0 = Table 3, where the legs yaw with the pelvis),
     ``z[32:34]`` the right and left humerus's (about the shoulder girdle's vertical
     through the shoulder joint, likewise; 0 = Table 3's y = 0), ``z[34:38]`` the segment
     lengths' asymmetry ``d`` (right ``L (1 + d)``, left ``L (1 - d)``; femur, tibia,
@@ -161,11 +162,13 @@ def _joints_and_columns(z, joints):
             jnp.stack([zero, -b, zero]) - half,
         )
 
-    def chain(top, j_root, j_mid, j_end, i, L1, L2, c_L1, c_L2, sg, c_ax=None):
+    def chain(top, j_root, j_mid, j_end, i, L1, L2, c_L1, c_L2, sg, c_ax=None, body_axial=False):
         """A two-segment limb hanging from ``j_root`` (segment angles ``la[i]``,
         ``la[i + 1]``; z columns ``6 + 2 i ...``, length columns ``c_L1``, ``c_L2``,
         their asymmetry columns ``a_L1``, ``a_L2`` with side sign ``sg``; ``c_ax``: the
-        column of the proximal segment's axial rotation, if any)."""
+        column of the proximal segment's axial rotation, if any, about the parent's
+        vertical through the root, or with ``body_axial`` about the body's vertical:
+        ``R_y(g) R_parent`` instead of ``R_parent R_y(g)``)."""
         if not need & {j_mid, j_end}:
             return
         a_L1, a_L2 = c_L1 - _SEG0 + _ASYM0, c_L2 - _SEG0 + _ASYM0
@@ -173,7 +176,13 @@ def _joints_and_columns(z, joints):
         L1n, L2n = L1, L2  # the mean lengths (the asymmetry's derivatives)
         L1, L2 = L1 * f1, L2 * f2
         Rpar, ang_cols, w_ang = top
-        if c_ax is not None:  # axial rotation about the parent's y through the root
+        w_sub = w_ang  # the torso angles' axes as they turn the limb below the root
+        if c_ax is not None and body_axial:  # about the body's vertical through the root
+            w_ax = _EY
+            Rg = rot_y(z[c_ax])
+            Rpar = matmul3(Rg, Rpar)
+            w_sub = tuple(matvec3(Rg, w) for w in w_ang)
+        elif c_ax is not None:  # about the parent's y through the root
             w_ax = Rpar[:, 1]
             Rpar = matmul3(Rpar, rot_y(z[c_ax]))
         Rx1 = rot_x(la[i, 0])
@@ -186,8 +195,8 @@ def _joints_and_columns(z, joints):
         dist = (matvec3(Rp, _EX), -matvec3(matmul3(Rp, Rx2), _EZ))  # pivot: the middle joint
         c0 = 6 + 2 * i
         for j in (j_mid, j_end):
-            for c, w in zip(ang_cols, w_ang, strict=True):
-                D[j][c] = jnp.cross(w, X[j])
+            for c, w, wb in zip(ang_cols, w_ang, w_sub, strict=True):
+                D[j][c] = jnp.cross(w, X[j_root]) + jnp.cross(wb, X[j] - X[j_root])
             D[j][22], D[j][23] = D[j_root][22], D[j_root][23]
             for k, w in enumerate(prox):
                 D[j][c0 + k] = jnp.cross(w, X[j] - X[j_root])
@@ -202,6 +211,9 @@ def _joints_and_columns(z, joints):
 
     chain(upper, _RSHO, _RELB, _RWRI, 0, L_hum, L_uln, 26, 27, 1.0, _AX0 + 2)
     chain(upper, _LSHO, _LELB, _LWRI, 2, L_hum, L_uln, 26, 27, -1.0, _AX0 + 3)
-    chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25, 1.0, _AX0)
-    chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25, -1.0, _AX0 + 1)
+    # the femurs' axial rotation turns the leg about the body's vertical (not the tilted
+    # pelvis's): it keeps the leg's plane near sagittal while the pelvis yaws, rolls and
+    # tilts (issue 13; docs/conventions.md "Femur axial rotation")
+    chain(lower, _RHIP, _RKNE, _RANK, 4, L_fem, L_tib, 24, 25, 1.0, _AX0, True)
+    chain(lower, _LHIP, _LKNE, _LANK, 6, L_fem, L_tib, 24, 25, -1.0, _AX0 + 1, True)
     return X, D

@@ -66,7 +66,7 @@ def _axis_rotation(axis, angle):
 def _model_joints(z):
     """gaitfit.model.walker's joints as a function of the local z vector (the autodiff
     side, per-side segment lengths z[24:28] (1 +- z[34:38])); the femur axial angles
-    z[30:32] turn the knee and ankle about the pelvis's vertical through the hip joint,
+    z[30:32] turn the knee and ankle about the body's vertical through the hip joint,
     the humerus axial angles z[32:34] the elbow and wrist about the shoulder girdle's
     vertical through the shoulder (Rodrigues, written separately from the kinematics)."""
     args = (z[22], z[23], z[0:3], z[3:6], z[6:22].reshape(8, 2))
@@ -74,9 +74,9 @@ def _model_joints(z):
     Xl = joints_from_angles(*args, z[24:28] * (1 - z[34:38]), z[28:30])  # left lengths
     left = jnp.array([2, 4, 6, 8, 10, 12])
     X = X.at[left].set(Xl[left])
-    up_h = torso_rotation(z[3], z[4], z[5])[:, 1]
+    up_b = jnp.array([0.0, 1.0, 0.0])
     up_s = torso_rotation(z[0], z[1], z[2])[:, 1]
-    turns = [(7, [9, 11], up_h, z[30]), (8, [10, 12], up_h, z[31])]
+    turns = [(7, [9, 11], up_b, z[30]), (8, [10, 12], up_b, z[31])]
     turns += [(1, [3, 5], up_s, z[32]), (2, [4, 6], up_s, z[33])]
     for root, below, up, a in turns:
         R = _axis_rotation(up, a)

@@ -2,13 +2,15 @@
 amplitudes for an upright thesis walker, and equal to the direct, model-free estimate of
 the model's own joints when the walker leans (a lean mixes roll into yaw)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from gaitfit import runtime
 from gaitfit.core.rotations import tilt_np, torso_rotation
 from gaitfit.fitting.forward import torso_angles, with_flex
-from gaitfit.fitting.lines import heading_projector, line_amplitudes_and_grad
+from gaitfit.fitting.lines import heading_projector, heading_wobble, line_amplitudes_and_grad
 
 
 def _theta(rng, lean=(0.0, 0.0)):
@@ -98,3 +100,56 @@ def test_heading_wobble_at_the_gait_frequency_is_projected():
     P = heading_projector(B, t, phi)
     coef = np.array([0.2, 0.1, -0.05, 0.03, -0.04])
     assert P @ coef == pytest.approx([0.03, -0.04], abs=1e-10)
+
+
+def test_heading_wobble_is_read_about_the_walking_direction():
+    # the facing spline and the walking direction part along a curve that a short
+    # regression reads partly as a first harmonic: the wobble is the facing's minus the
+    # direction's, under the direct estimator's design (trend degree 1 here)
+    t = np.linspace(0, 2.7, 320)
+    phi = 0.1 + t / 1.05
+    w = 2 * np.pi * phi
+    B = np.stack([np.ones_like(t), t, t**2, t**3, np.cos(w), np.sin(w)], -1)
+    coef = np.array([0.3, 0.02, -0.01, 0.004, 0.002, -0.003])
+    psi = 0.25 + 0.03 * t + 0.001 * np.cos(w) + 0.004 * np.sin(w)
+    proj, w0 = heading_wobble(B, t, phi, psi, trend_deg=1)
+    X = np.stack([np.ones_like(t), t, np.cos(w), np.sin(w), np.cos(2 * w), np.sin(2 * w)], -1)
+    want = np.linalg.lstsq(X, B @ coef - psi, rcond=None)[0][2:4]
+    assert proj @ coef + w0 == pytest.approx(want, abs=1e-12)
+    # no direction: the facing's own wobble (heading_projector, a cubic trend)
+    assert heading_wobble(B, t, phi)[0] @ coef == pytest.approx(heading_projector(B, t, phi) @ coef)
+
+
+EXTERNAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.skipif(
+    not (EXTERNAL / "cmu-mocap" / "35_01.amc").exists(), reason="external data not present"
+)
+@runtime.float64
+def test_fitted_yaws_are_the_direct_reading_of_the_fitted_walker():
+    # DESIGN.md: a rotation amplitude is the first harmonic of the line's angle with the
+    # heading removed.  On a real walk (CMU 35_01 turns 9 deg in 2.6 cycles) the fitted
+    # facing spline parts from the walking direction; the fit's yaws must still be what
+    # the direct estimator reads off the fitted walker's own joints (before: 4.44 / 2.60
+    # deg for 3.96 / 3.13).  The fit's joints, not the data: agreement with the data is
+    # tests/fitting/test_real_gait.py.
+    import warnings
+
+    from gaitfit.app.analyze import load_input
+    from gaitfit.core.trajectory import JOINTS, Trajectory
+    from gaitfit.direct import direct_indices
+    from gaitfit.fitting import fit
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        traj = load_input(EXTERNAL / "cmu-mocap" / "35_01.amc")
+        res = fit(traj)
+        a, b = res.extra.get("window", (0, traj.n_frames))
+        pred = np.asarray(res.predicted)
+        times = np.asarray(traj.times)[a:b][: pred.shape[0]]
+        own = Trajectory(positions=pred, times=times, joints=JOINTS, fps=traj.fps, units="m")
+        d = direct_indices(own)
+    for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
+        assert res.indices[part]["y"]["value"] == pytest.approx(d[part]["y"]["value"], abs=0.03)
