@@ -104,15 +104,17 @@ _Z_AX = slice(ZLayout.AXIAL.start, ZLayout.AXIAL_ARM.stop)
 
 def with_flex(theta, dim: int = 3) -> dict:
     """``theta`` with the flexible torso leaves added (zero: the thesis's walker);
-    ``torso_c`` in 3D only (one view cannot tell a constant line yaw from the line's
-    width: docs/conventions.md "What one view can say")."""
+    ``torso_c`` and ``axial_h2`` in 3D only (one view cannot tell a constant line yaw
+    from the line's width, docs/conventions.md "What one view can say"; the 2D fit's
+    leaves are those its population prior was validated with)."""
     th = dict(theta)
     if dim == 3:
         th.setdefault("torso_c", np.zeros(2))
     th.setdefault("torso_q", np.zeros((2, 4)))
     th.setdefault("torso_h2", np.zeros((6, 2)))
     th.setdefault("axial", np.zeros((2, 3)))
-    th.setdefault("axial_h2", np.zeros((2, 2)))
+    if dim == 3:
+        th.setdefault("axial_h2", np.zeros((2, 2)))
     th.setdefault("axial_arm", np.zeros((2, 3)))
     th.setdefault("seg_asym", np.zeros(4))
     return th

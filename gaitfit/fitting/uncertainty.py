@@ -157,6 +157,10 @@ def first_harmonic(th, part: str, axis: int) -> tuple[float, dict]:
     return A, {("rot_" + part, axis): a / A, ("torso_q", 4 * row + axis): q / A}
 
 
+#: the most the walking direction may part from the fitted facing (deg) to be used
+PSI_MAX_DEG = 15.0
+
+
 def _trend_degree(t, lT) -> int:
     """The direct estimator's trend degree for these frames (``min(3, cycles // 2)``,
     :func:`gaitfit.direct.direct_indices`)."""
@@ -180,7 +184,15 @@ def walking_direction(th, data: FitData, T_real: int):
         return None
     A = np.asarray(data.R_align) @ tilt_np(*(float(x) for x in np.asarray(th["tilt"])))
     fl = f @ A  # A^T f per frame; rot_y(psi) e_x = (cos psi, 0, -sin psi)
-    return np.unwrap(np.arctan2(-fl[:, 2], fl[:, 0]))
+    psi = np.unwrap(np.arctan2(-fl[:, 2], fl[:, 0]))
+    # a direction that parts from the fitted facing by more than PSI_MAX_DEG (a walker
+    # slowing to a stop or turning back at the window's end: the path's derivative
+    # swings; KinectGait Person017: 197 deg where the facing turns 22) is not a
+    # walking direction: the facing's trend is used instead
+    d = psi - np.asarray(data.B)[:T_real] @ np.asarray(th["heading"], float)
+    if np.max(np.abs(d - np.median(d))) > math.radians(PSI_MAX_DEG):
+        return None
+    return psi
 
 
 def derived(th, flat_size: int, lines=None) -> tuple[dict, np.ndarray]:

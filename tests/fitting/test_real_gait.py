@@ -35,13 +35,12 @@ PLAIN = tuple(f for f in RD.CMU if "131_01" not in f)
 
 _CACHE: dict = {}
 
-# the known gaps (issue 13 acceptance not yet met), strict: they fail loudly once fixed
-GAP_REPORT = {"cmu-mocap/131_01.bvh": "Cm withheld on the odd walk (stderr too large)"}
-GAP_AGREE = {
-    "cmu-mocap/35_01.amc": "torsion 1.74 vs direct 1.27 (hip yaw 2.55 vs 3.11 deg)",
-    "cmu-mocap/16_58.bvh": "torsion 1.51 vs direct 1.29 (17 %; yaws within 0.5 deg)",
-    "cmu-mocap/02_01.c3d": "hip yaw 6.16 vs direct 6.95 deg (torsion 0.13 vs 0.15)",
-}
+# the known gaps (issue 13 acceptance not yet met), strict: they fail loudly once fixed.
+# None today: 35_01 (torsion 1.74 for 1.27), 16_58 (1.51 for 1.29) and 02_01 (hip yaw
+# 0.8 deg low) agree since the yaws are read about the walking direction and the hip
+# line has its constant roll and yaw (torso_c); 131_01's Cm is reported (docs/real_data.md)
+GAP_REPORT: dict = {}
+GAP_AGREE: dict = {}
 
 
 def _res(rel):
