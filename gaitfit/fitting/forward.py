@@ -26,9 +26,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..core.params import WalkerParams
-from ..core.rotations import matmul3, matvec3, rot_y, rot_z, tilt
+from ..core.rotations import matmul3, matvec3
 from ..model.camera import view_basis
-from ..model.kinematics import ALL_JOINTS, local_joints_and_jacobian
+from ..model.kinematics import ALL_JOINTS, local_joints_and_jacobian, trig, trig_columns
+from ..model.kinematics import _rx as rot_x_cs
+from ..model.kinematics import _ry as rot_y_cs
+from ..model.kinematics import _rz as rot_z_cs
 from .problem import Z2, Z3, FitData, ZLayout
 
 __all__ = [
@@ -263,12 +266,17 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
 
     ``joints`` and ``cols`` (static; local z columns, default all 38) restrict the
     output to those joints and to the columns ``cols + (38..47)``."""
-    X, Jl = local_joints_and_jacobian(z, joints, cols)
+    joints = tuple(joints)
+    i_ax, i_az = Z3.TILT.start, Z3.TILT.start + 1
+    cs = trig(z, trig_columns(joints) + (Z3.HEADING, i_ax, i_az))  # once (kinematics.trig)
+    X, Jl = local_joints_and_jacobian(z, joints, cols, cs)
     nj = len(joints)
     osc, L = z[Z3.OSC], z[Z3.SCALE]
     Xo = X + osc[None, :]
-    ax, az = z[Z3.TILT.start], z[Z3.TILT.start + 1]
-    M = matmul3(matmul3(R_align, tilt(ax, az)), rot_y(z[Z3.HEADING]))
+    ch, sh = cs[Z3.HEADING]
+    Rz_t, Rx_t = rot_z_cs(*cs[i_az]), rot_x_cs(*cs[i_ax])
+    A = matmul3(R_align, matmul3(Rz_t, Rx_t))  # R_align @ tilt(ax, az)
+    M = matmul3(A, rot_y_cs(ch, sh))
     W = jnp.sum(M[None] * (L * Xo)[:, None, :], -1)  # (13, 3) before path
     # M @ Jl as three broadcast terms: XLA fuses them (a batched 3x3 dot does not)
     Jw_local = (M[None, :, 0, None] * Jl[:, 0:1] + M[None, :, 1, None] * Jl[:, 1:2]) + M[
@@ -277,8 +285,8 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
     Jw_local = Jw_local * L  # (nj, 3, len(cols))
     J_osc = jnp.broadcast_to((M * L)[None], (nj, 3, 3))
     J_L = jnp.sum(M[None] * Xo[:, None, :], -1)[..., None]
-    w_head = matvec3(matmul3(R_align, tilt(ax, az)), jnp.array([0.0, 1.0, 0.0]))
-    w_ax = matvec3(matmul3(R_align, rot_z(az)), jnp.array([1.0, 0.0, 0.0]))
+    w_head = A[:, 1]
+    w_ax = matvec3(R_align, Rz_t[:, 0])
     w_az = R_align[:, 2]
     J_rot = jnp.stack([jnp.cross(w, W) for w in (w_head, w_ax, w_az)], -1)
     J_path = jnp.broadcast_to(jnp.eye(3)[None], (nj, 3, 3))

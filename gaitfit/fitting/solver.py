@@ -150,7 +150,8 @@ def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
     H, h_dead = s.H(), s.h_prior[nl:]
     dg = jnp.concatenate([jnp.diag(H), h_dead])
     d = jnp.maximum(dg, 1e-12 * jnp.max(dg) + 1e-300)
-    L = jnp.linalg.cholesky(H + s.lam * jnp.diag(d[:nl]))
+    # H is exactly symmetric (assembled from mirrored blocks): no symmetrising pass
+    L = jax.lax.linalg.cholesky(H + s.lam * jnp.diag(d[:nl]), symmetrize_input=False)
     step_live = -jax.scipy.linalg.cho_solve((L, True), s.g[:nl])
     l_dead = jnp.sqrt(h_dead + s.lam * d[nl:])  # the 1 x 1 Cholesky factors
     step_g = jnp.concatenate([step_live, -(s.g[nl:] / l_dead) / l_dead])

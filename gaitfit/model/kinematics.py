@@ -18,9 +18,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..core.rotations import limb_rotation, matmul3, matvec3, rot_x, rot_y, torso_rotation
+from ..core.rotations import matmul3, matvec3
 
-__all__ = ["local_joints_and_jacobian", "live_columns", "NZ_LOCAL", "ALL_JOINTS"]
+__all__ = [
+    "local_joints_and_jacobian",
+    "joints_and_columns",
+    "trig",
+    "trig_columns",
+    "live_columns",
+    "NZ_LOCAL",
+    "ALL_JOINTS",
+]
 
 #: number of per-frame local quantities: 6 torso angles, 16 limb angles, s, h,
 #: 4 segment lengths, 2 head offsets, 2 femur and 2 humerus axial angles (right, left),
@@ -40,6 +48,56 @@ _RHIP, _LHIP, _RKNE, _LKNE, _RANK, _LANK = range(7, 13)
 ALL_JOINTS = tuple(range(13))
 
 
+def _rx(c, s):
+    """:func:`~gaitfit.core.rotations.rot_x` of the angle with cosine ``c``, sine ``s``."""
+    o, z = jnp.ones_like(c), jnp.zeros_like(c)
+    return jnp.array([[o, z, z], [z, c, -s], [z, s, c]])
+
+
+def _ry(c, s):
+    """:func:`~gaitfit.core.rotations.rot_y` (cosine ``c``, sine ``s``)."""
+    o, z = jnp.ones_like(c), jnp.zeros_like(c)
+    return jnp.array([[c, z, s], [z, o, z], [-s, z, c]])
+
+
+def _rz(c, s):
+    """:func:`~gaitfit.core.rotations.rot_z` (cosine ``c``, sine ``s``)."""
+    o, z = jnp.ones_like(c), jnp.zeros_like(c)
+    return jnp.array([[c, -s, z], [s, c, z], [z, z, o]])
+
+
+def trig(z, idx):
+    """``{i: (cos z[i], sin z[i])}`` for the static indices ``idx``, computed once.
+
+    The cosines and sines go through a product with the identity (exact for finite
+    values), which XLA materialises: left to fusion, every rotation product (a
+    broadcast-multiply-reduce) re-evaluated them, and the phase's trigonometry behind
+    them, per output element (``benchmarks/README.md``, batch3)."""
+    idx = tuple(idx)
+    a = z[np.asarray(idx)]
+    cs = jnp.concatenate([jnp.cos(a), jnp.sin(a)])
+    cs = cs @ jnp.eye(cs.shape[0], dtype=cs.dtype)
+    n = len(idx)
+    return {i: (cs[k], cs[n + k]) for k, i in enumerate(idx)}
+
+
+@functools.cache
+def trig_columns(joints) -> tuple[int, ...]:
+    """The z columns whose cosine and sine :func:`joints_and_columns` needs for
+    ``joints`` (static)."""
+    need = set(joints)
+    out = [0, 1, 2, 3, 4, 5]  # both torso halves (their rotations are always built)
+    for i, (mid, end), ax in zip(
+        (0, 2, 4, 6),
+        ((_RELB, _RWRI), (_LELB, _LWRI), (_RKNE, _RANK), (_LKNE, _LANK)),
+        (_AX0 + 2, _AX0 + 3, _AX0, _AX0 + 1),
+        strict=True,
+    ):
+        if need & {mid, end}:
+            out += [ax] + [6 + 2 * i + k for k in range(4)]
+    return tuple(out)
+
+
 @functools.cache
 def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
     """The local z columns (of ``0..NZ_LOCAL-1``) that move any of ``joints`` (sorted): the
@@ -50,7 +108,7 @@ def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
     found: set[int] = set()
 
     def trace(z):
-        _, D = _joints_and_columns(z, joints)
+        _, D = joints_and_columns(z, joints)
         found.update(c for j in joints for c in D[j])
         return z
 
@@ -58,7 +116,7 @@ def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
     return tuple(sorted(found))
 
 
-def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
+def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None, cs=None):
     """Joints relative to Cm (torso units, body axes) and ``d joints / d z[:38]``.
 
     ``z[0:3]`` shoulder (roll, yaw, pitch), ``z[3:6]`` hip, ``z[6:22]`` limb angles
@@ -73,38 +131,42 @@ def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None):
     ``joints`` (static indices into :data:`gaitfit.trajectory.JOINTS`) and ``cols``
     (static local z columns; default all 38) select what is built: only those joints
     and columns are computed, so a fit of torso markers does not pay for the limbs.
+    ``cs``: :func:`trig` of ``z`` (default: computed here).
     Returns ``(X (len(joints), 3), J (len(joints), 3, len(cols)))``.
     """
     cols = tuple(range(NZ_LOCAL)) if cols is None else tuple(cols)
     joints = tuple(joints)
-    X, D = _joints_and_columns(z, joints)
+    X, D = joints_and_columns(z, joints)
     z3 = jnp.zeros(3, dtype=z.dtype)
     Xs = jnp.stack([X[j] for j in joints])
     J = jnp.stack([jnp.stack([D[j].get(c, z3) for c in cols], -1) for j in joints])
     return Xs, J
 
 
-def _joints_and_columns(z, joints):
+def joints_and_columns(z, joints, cs=None):
     """``X[joint]`` (3,) and ``D[joint][column]`` (3,), ``d X[joint] / d z[column]``, for
-    the joints that ``joints`` need (a column a joint lacks is zero)."""
+    the joints that ``joints`` need (a column a joint lacks is zero).  ``cs``:
+    :func:`trig` of ``z`` at (at least) :func:`trig_columns` (default: computed here)."""
+    joints = tuple(joints)
+    cs = trig(z, trig_columns(joints)) if cs is None else cs
     s_w, h_w = z[22], z[23]
     S = s_w + h_w
     t_s, t_h = s_w / S, h_w / S
     head_up, head_fwd = z[28], z[29]
     L_fem, L_tib, L_hum, L_uln = z[24], z[25], z[26], z[27]
     zero = jnp.zeros_like(s_w)
-    la = z[6:22].reshape(8, 2)
 
-    def torso(ang):
-        roll, yaw, pitch = ang[0], ang[1], ang[2]
-        R = torso_rotation(roll, yaw, pitch)
-        Ry = rot_y(yaw)
+    def torso(c0):
+        (cr, sr), (cy, sy), (cp, sp) = cs[c0], cs[c0 + 1], cs[c0 + 2]
+        Ry = _ry(cy, sy)
+        RyRx = matmul3(Ry, _rx(cr, -sr))  # rotations by -roll, -pitch
+        R = matmul3(RyRx, _rz(cp, -sp))  # torso_rotation: R_yaw R_roll R_pitch
         w_roll = -matvec3(Ry, _EX)
-        w_pitch = -matvec3(matmul3(Ry, rot_x(-roll)), _EZ)
+        w_pitch = -matvec3(RyRx, _EZ)
         return R, (w_roll, _EY, w_pitch)
 
-    Rs, ws = torso(z[0:3])
-    Rh, wh = torso(z[3:6])
+    Rs, ws = torso(0)
+    Rh, wh = torso(3)
     # d/ds and d/dh of the points carried by each torso half (t_s = s/(s+h), ...)
     a, b = h_w / S**2, s_w / S**2
     X, D = {}, defaultdict(dict)  # D[joint][column] = d joint / d z[column]
@@ -162,8 +224,8 @@ def _joints_and_columns(z, joints):
         )
 
     def chain(top, j_root, j_mid, j_end, i, L1, L2, c_L1, c_L2, sg, c_ax=None):
-        """A two-segment limb hanging from ``j_root`` (segment angles ``la[i]``,
-        ``la[i + 1]``; z columns ``6 + 2 i ...``, length columns ``c_L1``, ``c_L2``,
+        """A two-segment limb hanging from ``j_root`` (segment angles ``z[6 + 2 i ..
+        10 + 2 i]``, (x, z) of each segment; length columns ``c_L1``, ``c_L2``,
         their asymmetry columns ``a_L1``, ``a_L2`` with side sign ``sg``; ``c_ax``: the
         column of the proximal segment's axial rotation, if any)."""
         if not need & {j_mid, j_end}:
@@ -175,16 +237,17 @@ def _joints_and_columns(z, joints):
         Rpar, ang_cols, w_ang = top
         if c_ax is not None:  # axial rotation about the parent's y through the root
             w_ax = Rpar[:, 1]
-            Rpar = matmul3(Rpar, rot_y(z[c_ax]))
-        Rx1 = rot_x(la[i, 0])
-        Rp = matmul3(Rpar, limb_rotation(la[i, 0], la[i, 1]))
+            Rpar = matmul3(Rpar, _ry(*cs[c_ax]))
+        c0 = 6 + 2 * i
+        (c1x, s1x), (c1z, s1z), (c2x, s2x), (c2z, s2z) = (cs[c0 + k] for k in range(4))
+        Rx1 = _rx(c1x, s1x)
+        Rp = matmul3(Rpar, matmul3(Rx1, _rz(c1z, -s1z)))  # limb_rotation
         X[j_mid] = X[j_root] - L1 * Rp[:, 1]
-        Rx2 = rot_x(la[i + 1, 0])
-        Rd = matmul3(Rp, limb_rotation(la[i + 1, 0], la[i + 1, 1]))
+        Rx2 = _rx(c2x, s2x)
+        Rd = matmul3(Rp, matmul3(Rx2, _rz(c2z, -s2z)))
         X[j_end] = X[j_mid] - L2 * Rd[:, 1]
         prox = (matvec3(Rpar, _EX), -matvec3(matmul3(Rpar, Rx1), _EZ))  # pivot: the root
         dist = (matvec3(Rp, _EX), -matvec3(matmul3(Rp, Rx2), _EZ))  # pivot: the middle joint
-        c0 = 6 + 2 * i
         for j in (j_mid, j_end):
             for c, w in zip(ang_cols, w_ang, strict=True):
                 D[j][c] = jnp.cross(w, X[j])
