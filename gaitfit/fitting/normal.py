@@ -202,8 +202,8 @@ def _diagonal_block(Mz, z, u, basis, sel):
     rows = np.arange(n * K) if sel is None else np.asarray(sel[0])
     i, k = rows // K, rows % K
     blk = C[pz[i[:, None], i[None, :]] * ku.size + pk[k[:, None], k[None, :]]]
-    if sel is not None:
-        blk = blk * sel[1][:, None] * sel[1][None, :]
+    if sel is not None:  # c_i c_j: the block stays exactly symmetric
+        blk = blk * (sel[1][:, None] * sel[1][None, :])
     return blk
 
 
@@ -316,7 +316,9 @@ def reduced_normal_equations(theta, data: FitData, prior: Prior, delta, prior_cm
     """
     r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
     n = Jx.shape[0]
-    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
+    # frame by frame Jx^T Jx with the transpose laid out first: XLA CPU's batched dot
+    # over the middle axis of both operands took ~1.7x as long (36 GEMMs of 19 x 12)
+    Mz = jnp.einsum("tkr,trl->tkl", jnp.swapaxes(Jx, 1, 2), Jx)
     gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
     groups, pos_g = param_groups(theta, data, zlive)
     Hg, gg = grouped_normal_matrix(groups, Mz, gz)
