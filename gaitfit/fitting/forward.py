@@ -269,22 +269,21 @@ def world3(z, R_align, joints=ALL_JOINTS, cols=None):
     joints = tuple(joints)
     i_ax, i_az = Z3.TILT.start, Z3.TILT.start + 1
     cs = trig(z, trig_columns(joints) + (Z3.HEADING, i_ax, i_az))  # once (kinematics.trig)
-    X, Jl = local_joints_and_jacobian(z, joints, cols, cs)
-    nj = len(joints)
-    osc, L = z[Z3.OSC], z[Z3.SCALE]
-    Xo = X + osc[None, :]
     ch, sh = cs[Z3.HEADING]
     Rz_t, Rx_t = rot_z_cs(*cs[i_az]), rot_x_cs(*cs[i_ax])
     A = matmul3(R_align, matmul3(Rz_t, Rx_t))  # R_align @ tilt(ax, az)
     M = matmul3(A, rot_y_cs(ch, sh))
-    W = jnp.sum(M[None] * (L * Xo)[:, None, :], -1)  # (13, 3) before path
-    # M @ Jl as three broadcast terms: XLA fuses them (a batched 3x3 dot does not)
-    Jw_local = (M[None, :, 0, None] * Jl[:, 0:1] + M[None, :, 1, None] * Jl[:, 1:2]) + M[
-        None, :, 2, None
-    ] * Jl[:, 2:3]
-    Jw_local = Jw_local * L  # (nj, 3, len(cols))
+    # the kinematics with M folded into the torso rotations: M X and M dX/dz directly
+    # (M @ Jl per column, a broadcast product over every column, re-evaluated Jl's
+    # entries in its fusion)
+    MX, MJl = local_joints_and_jacobian(z, joints, cols, cs, R0=M)
+    nj = len(joints)
+    osc, L = z[Z3.OSC], z[Z3.SCALE]
+    MXo = MX + matvec3(M, osc)[None, :]  # M (X + osc)
+    W = L * MXo  # (nj, 3) before path
+    Jw_local = MJl * L  # (nj, 3, len(cols))
     J_osc = jnp.broadcast_to((M * L)[None], (nj, 3, 3))
-    J_L = jnp.sum(M[None] * Xo[:, None, :], -1)[..., None]
+    J_L = MXo[..., None]
     w_head = A[:, 1]
     w_ax = matvec3(R_align, Rz_t[:, 0])
     w_az = R_align[:, 2]

@@ -66,7 +66,7 @@ def param_groups(theta, data: FitData, zlive=None):
     nz = lay.SIZE
     t = data.t
     n = t.shape[0]
-    phi, basis, _, b4, _ = phase_terms(theta, t)
+    phi, basis, _, _, _ = phase_terms(theta, t)
     sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
     B = data.B
     nb, kl = B.shape[1], basis.shape[1]
@@ -100,13 +100,6 @@ def param_groups(theta, data: FitData, zlive=None):
         z_b = np.r_[z_b, Z3.HEADING]
         idx_b = np.concatenate([idx_b, offset["heading"] + np.arange(nb)[None, :]])
     add(z_b, None, B, idx_b)
-    add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
-    add(
-        [nz],
-        None,
-        jnp.stack([one, -t / jnp.exp(theta["log_T"])], -1),
-        [offset["phase"], offset["log_T"]],
-    )
     # scalars: (key, element) -> z, coefficient c, time course F[:, f]: u(t) = c F[t, f].
     # One factored group (z, F) whose (i, k) products are not all parameters: the block
     # GEMMs run over the distinct z and the few shared time courses F (1, cos f, sin f
@@ -155,6 +148,16 @@ def param_groups(theta, data: FitData, zlive=None):
         sc += [("tilt", 0, Z3.TILT.start, 1.0, ONE), ("tilt", 1, Z3.TILT.start + 1, 1.0, ONE)]
     else:
         sc += [("az", 0, lay.AZIMUTH, 1.0, ONE), ("el", 0, lay.ELEVATION, 1.0, ONE)]
+    # the oscillation (3, 4: cos f, sin f, cos 2f, sin 2f) and the phase and log_T (on
+    # phi: 1 and -t/T) join the factored group too: as groups of their own they were 7
+    # more block GEMMs and gathers per evaluation
+    if len(F) == 3:
+        F += [jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)]
+    F.append(-t / jnp.exp(theta["log_T"]))
+    for a in range(3):
+        for k, f in enumerate((COS, SIN, COS2, SIN2)):
+            sc.append(("osc", 4 * a + k, Z.OSC.start + a, 1.0, f))
+    sc += [("phase", 0, nz, 1.0, ONE), ("log_T", 0, nz, 1.0, len(F) - 1)]
     F = jnp.stack(F, -1)
     live = [p for p in sc if int(p[2]) in at]
     dead.extend(offset[k] + i for k, i, zi, _, _ in sc if int(zi) not in at)

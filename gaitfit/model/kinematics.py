@@ -116,7 +116,7 @@ def live_columns(joints=ALL_JOINTS) -> tuple[int, ...]:
     return tuple(sorted(found))
 
 
-def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None, cs=None):
+def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None, cs=None, R0=None):
     """Joints relative to Cm (torso units, body axes) and ``d joints / d z[:38]``.
 
     ``z[0:3]`` shoulder (roll, yaw, pitch), ``z[3:6]`` hip, ``z[6:22]`` limb angles
@@ -131,22 +131,25 @@ def local_joints_and_jacobian(z, joints=ALL_JOINTS, cols=None, cs=None):
     ``joints`` (static indices into :data:`gaitfit.trajectory.JOINTS`) and ``cols``
     (static local z columns; default all 38) select what is built: only those joints
     and columns are computed, so a fit of torso markers does not pay for the limbs.
-    ``cs``: :func:`trig` of ``z`` (default: computed here).
+    ``cs``: :func:`trig` of ``z`` (default: computed here); ``R0`` (3, 3): a rotation
+    applied to the body axes (the joints and columns come out as ``R0 X``, ``R0 J``).
     Returns ``(X (len(joints), 3), J (len(joints), 3, len(cols)))``.
     """
     cols = tuple(range(NZ_LOCAL)) if cols is None else tuple(cols)
     joints = tuple(joints)
-    X, D = joints_and_columns(z, joints)
+    X, D = joints_and_columns(z, joints, cs, R0)
     z3 = jnp.zeros(3, dtype=z.dtype)
     Xs = jnp.stack([X[j] for j in joints])
     J = jnp.stack([jnp.stack([D[j].get(c, z3) for c in cols], -1) for j in joints])
     return Xs, J
 
 
-def joints_and_columns(z, joints, cs=None):
+def joints_and_columns(z, joints, cs=None, R0=None):
     """``X[joint]`` (3,) and ``D[joint][column]`` (3,), ``d X[joint] / d z[column]``, for
     the joints that ``joints`` need (a column a joint lacks is zero).  ``cs``:
-    :func:`trig` of ``z`` at (at least) :func:`trig_columns` (default: computed here)."""
+    :func:`trig` of ``z`` at (at least) :func:`trig_columns` (default: computed here).
+    ``R0``: a rotation of the body axes (default none), folded into the torso
+    rotations: every joint and column is linear in it."""
     joints = tuple(joints)
     cs = trig(z, trig_columns(joints)) if cs is None else cs
     s_w, h_w = z[22], z[23]
@@ -158,12 +161,11 @@ def joints_and_columns(z, joints, cs=None):
 
     def torso(c0):
         (cr, sr), (cy, sy), (cp, sp) = cs[c0], cs[c0 + 1], cs[c0 + 2]
-        Ry = _ry(cy, sy)
+        Ry = _ry(cy, sy) if R0 is None else matmul3(R0, _ry(cy, sy))
         RyRx = matmul3(Ry, _rx(cr, -sr))  # rotations by -roll, -pitch
         R = matmul3(RyRx, _rz(cp, -sp))  # torso_rotation: R_yaw R_roll R_pitch
-        w_roll = -matvec3(Ry, _EX)
-        w_pitch = -matvec3(RyRx, _EZ)
-        return R, (w_roll, _EY, w_pitch)
+        w_yaw = _EY if R0 is None else R0[:, 1]
+        return R, (-Ry[:, 0], w_yaw, -RyRx[:, 2])
 
     Rs, ws = torso(0)
     Rh, wh = torso(3)
