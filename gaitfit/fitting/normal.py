@@ -45,10 +45,10 @@ def param_groups(theta, data: FitData, zlive=None):
     Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
     kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
     ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
-    heading coefficients the B-spline basis (one group), the oscillation its 4 terms,
-    phase and ``log_T`` act on ``phi`` (basis 1 and ``-t/T``), and the remaining scalars
+    heading coefficients the B-spline basis (one group), and the remaining parameters
+    (scalars, the oscillation's 4 terms, and phase and ``log_T``, which act on ``phi``)
     each have a constant coefficient ``c`` times one of a few shared time courses (1,
-    cos f, sin f, cos 2f, sin 2f): one factored group.  Returns ``(groups, pos)``: a list
+    cos f, sin f, cos 2f, sin 2f, ``-t/T``): one factored group.  Returns ``(groups, pos)``: a list
     of ``(z_index (n,), u (T, n) or None, basis (T, K), sel)``, whose parameters are
     the products ``(i, k)`` in that order (``sel`` None) or, for the factored group,
     ``sel = (rows, c)``: the parameters are the products ``rows`` (``i K + k``) scaled
