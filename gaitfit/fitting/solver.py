@@ -147,11 +147,15 @@ def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
     ``atol``, a step below :data:`STAT_TOL` standard errors, or a damping above 1e16
     (no descent left at working precision)."""
     nl = s.H_data.shape[0]
-    H, h_dead = s.H(), s.h_prior[nl:]
-    dg = jnp.concatenate([jnp.diag(H), h_dead])
+    h_dead = s.h_prior[nl:]
+    h_live = jnp.diag(s.H_data) + s.h_prior[:nl]  # diag(H)
+    dg = jnp.concatenate([h_live, h_dead])
     d = jnp.maximum(dg, 1e-12 * jnp.max(dg) + 1e-300)
+    eye = np.eye(nl, dtype=bool)
+    H = jnp.where(eye, h_live[:, None], s.H_data)  # s.H(), the diagonal replaced
     # H is exactly symmetric (assembled from mirrored blocks): no symmetrising pass
-    L = jax.lax.linalg.cholesky(H + s.lam * jnp.diag(d[:nl]), symmetrize_input=False)
+    A = jnp.where(eye, (h_live + s.lam * d[:nl])[:, None], s.H_data)  # H + lam diag(d)
+    L = jax.lax.linalg.cholesky(A, symmetrize_input=False)
     step_live = -jax.scipy.linalg.cho_solve((L, True), s.g[:nl])
     l_dead = jnp.sqrt(h_dead + s.lam * d[nl:])  # the 1 x 1 Cholesky factors
     step_g = jnp.concatenate([step_live, -(s.g[nl:] / l_dead) / l_dead])
