@@ -151,7 +151,7 @@ def param_groups(theta, data: FitData, zlive=None):
     # the oscillation (3, 4: cos f, sin f, cos 2f, sin 2f) and the phase and log_T (on
     # phi: 1 and -t/T) join the factored group too: as groups of their own they were 7
     # more block GEMMs and gathers per evaluation
-    if len(F) == 3:
+    if len(F) == COS2:  # F[COS2], F[SIN2]: cos 2f, sin 2f (the flexible torso adds them)
         F += [jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)]
     F.append(-t / jnp.exp(theta["log_T"]))
     for a in range(3):
