@@ -45,10 +45,10 @@ def param_groups(theta, data: FitData, zlive=None):
     Every parameter moves exactly one component of ``z`` (or of the gait phase ``phi``,
     kept as a virtual component ``nz``) with a per-frame coefficient that factorises as
     ``u[t, i] * basis[t, k]``: the limb coefficients share the Fourier basis, the path and
-    heading coefficients the B-spline basis (one group), the oscillation its 4 terms,
-    phase and ``log_T`` act on ``phi`` (basis 1 and ``-t/T``), and the remaining scalars
+    heading coefficients the B-spline basis (one group), and the remaining parameters
+    (scalars, the oscillation's 4 terms, and phase and ``log_T``, which act on ``phi``)
     each have a constant coefficient ``c`` times one of a few shared time courses (1,
-    cos f, sin f, cos 2f, sin 2f): one factored group.  Returns ``(groups, pos)``: a list
+    cos f, sin f, cos 2f, sin 2f, ``-t/T``): one factored group.  Returns ``(groups, pos)``: a list
     of ``(z_index (n,), u (T, n) or None, basis (T, K), sel)``, whose parameters are
     the products ``(i, k)`` in that order (``sel`` None) or, for the factored group,
     ``sel = (rows, c)``: the parameters are the products ``rows`` (``i K + k``) scaled
@@ -66,7 +66,7 @@ def param_groups(theta, data: FitData, zlive=None):
     nz = lay.SIZE
     t = data.t
     n = t.shape[0]
-    phi, basis, _, b4, _ = phase_terms(theta, t)
+    phi, basis, _, _, _ = phase_terms(theta, t)
     sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
     B = data.B
     nb, kl = B.shape[1], basis.shape[1]
@@ -100,13 +100,6 @@ def param_groups(theta, data: FitData, zlive=None):
         z_b = np.r_[z_b, Z3.HEADING]
         idx_b = np.concatenate([idx_b, offset["heading"] + np.arange(nb)[None, :]])
     add(z_b, None, B, idx_b)
-    add(_range(Z.OSC), None, b4, offset["osc"] + np.arange(12))  # osc (3, 4)
-    add(
-        [nz],
-        None,
-        jnp.stack([one, -t / jnp.exp(theta["log_T"])], -1),
-        [offset["phase"], offset["log_T"]],
-    )
     # scalars: (key, element) -> z, coefficient c, time course F[:, f]: u(t) = c F[t, f].
     # One factored group (z, F) whose (i, k) products are not all parameters: the block
     # GEMMs run over the distinct z and the few shared time courses F (1, cos f, sin f
@@ -163,6 +156,16 @@ def param_groups(theta, data: FitData, zlive=None):
         sc += [("tilt", 0, Z3.TILT.start, 1.0, ONE), ("tilt", 1, Z3.TILT.start + 1, 1.0, ONE)]
     else:
         sc += [("az", 0, lay.AZIMUTH, 1.0, ONE), ("el", 0, lay.ELEVATION, 1.0, ONE)]
+    # the oscillation (3, 4: cos f, sin f, cos 2f, sin 2f) and the phase and log_T (on
+    # phi: 1 and -t/T) join the factored group too: as groups of their own they were 7
+    # more block GEMMs and gathers per evaluation
+    if len(F) == COS2:  # F[COS2], F[SIN2]: cos 2f, sin 2f (the flexible torso adds them)
+        F += [jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)]
+    F.append(-t / jnp.exp(theta["log_T"]))
+    for a in range(3):
+        for k, f in enumerate((COS, SIN, COS2, SIN2)):
+            sc.append(("osc", 4 * a + k, Z.OSC.start + a, 1.0, f))
+    sc += [("phase", 0, nz, 1.0, ONE), ("log_T", 0, nz, 1.0, len(F) - 1)]
     F = jnp.stack(F, -1)
     live = [p for p in sc if int(p[2]) in at]
     dead.extend(offset[k] + i for k, i, zi, _, _ in sc if int(zi) not in at)
@@ -210,8 +213,8 @@ def _diagonal_block(Mz, z, u, basis, sel):
     rows = np.arange(n * K) if sel is None else np.asarray(sel[0])
     i, k = rows // K, rows % K
     blk = C[pz[i[:, None], i[None, :]] * ku.size + pk[k[:, None], k[None, :]]]
-    if sel is not None:
-        blk = blk * sel[1][:, None] * sel[1][None, :]
+    if sel is not None:  # c_i c_j: the block stays exactly symmetric
+        blk = blk * (sel[1][:, None] * sel[1][None, :])
     return blk
 
 
@@ -324,7 +327,9 @@ def reduced_normal_equations(theta, data: FitData, prior: Prior, delta, prior_cm
     """
     r, Jx, zlive, joints, yshape = _folded_rows(theta, data, delta)
     n = Jx.shape[0]
-    Mz = jnp.einsum("trk,trl->tkl", Jx, Jx)
+    # frame by frame Jx^T Jx with the transpose laid out first: XLA CPU's batched dot
+    # over the middle axis of both operands took ~1.7x as long (36 GEMMs of 19 x 12)
+    Mz = jnp.einsum("tkr,trl->tkl", jnp.swapaxes(Jx, 1, 2), Jx)
     gz = jnp.einsum("trk,tr->tk", Jx, r.reshape(n, -1))
     groups, pos_g = param_groups(theta, data, zlive)
     Hg, gg = grouped_normal_matrix(groups, Mz, gz)
