@@ -75,6 +75,16 @@ PRIOR_SD = {
     "pitch": 10.0,
 }
 
+#: the flexible leaves whose mean-0 ridge (:data:`PRIOR_SD`) is relaxed in 3D
+FLEX_RIDGES = ("torso_q", "torso_h2", "torso_c", "axial", "axial_h2")
+
+#: 3D fits: the limb prior and the :data:`FLEX_RIDGES` are this many times weaker than
+#: in 2D.  3D joints determine them; at the 2D strength they shrank a realistic walker's
+#: hip yaw toward Table 2 by 2 % with no noise at all (the legs' prior pulled on the
+#: pelvis through the hip joints; ``scripts/coverage.py``: hip yaw covered 55 % of the
+#: time at 1 stderr, z median -0.75).  In 2D they resolve the depth a view does not see.
+RELAX_3D = 10.0
+
 #: which rotation components the ``pitch`` prior holds (x, y: none; z: the constant)
 _PITCH = np.array([0.0, 0.0, 1.0])
 
@@ -94,6 +104,8 @@ def make_prior(theta, weight: float, n_data: int, view=None, population=None) ->
         pop_coef = {k: POP_SIGMA / np.asarray(population[k][1], dtype=float) for k in keys}
     limb_scale = np.ones_like(np.asarray(theta["limb"]))
     limb_scale[..., 3:] = 3.0  # higher harmonics held closer to Table 3
+    relax = RELAX_3D if "tilt" in theta else 1.0  # 3D (a 2D fit has a camera instead)
+    limb_scale = limb_scale / relax
     return Prior(
         w=np.asarray(weight * math.sqrt(max(n_data, 1) / 1000.0)),
         limb=np.asarray(theta["limb"], dtype=float),
@@ -109,6 +121,7 @@ def make_prior(theta, weight: float, n_data: int, view=None, population=None) ->
         view=None if view is None else np.asarray(view, dtype=float),
         pop_mean=pop_mean,
         pop_coef=pop_coef,
+        flex_scale=1.0 / relax,
     )
 
 
@@ -122,7 +135,7 @@ def prior_residuals(theta, prior: Prior):
     r_tilt = theta["tilt"] / sd["tilt"] if "tilt" in theta else jnp.zeros(0)
     pop = prior.pop_mean or {}
     r_flex = [
-        theta[k].reshape(-1) / sd[k]
+        theta[k].reshape(-1) / sd[k] * (prior.flex_scale if k in FLEX_RIDGES else 1.0)
         for k in ("torso_q", "torso_h2", "torso_c", "axial", "axial_h2", "axial_arm", "seg_asym")
         if k in theta and k not in pop
     ]
@@ -221,6 +234,8 @@ def prior_vectors(theta, prior: Prior):
     ):
         if k in theta:
             coef[k] = w * jnp.ones_like(theta[k]) / sd[k]
+            if k in FLEX_RIDGES:
+                coef[k] = coef[k] * prior.flex_scale
     for k in ("rot_s", "rot_h"):
         coef[k] = w * _PITCH / sd["pitch"]
     mean = {k: getattr(prior, k) for k in ("limb", "log_seg", "head", "log_s", "log_h")}

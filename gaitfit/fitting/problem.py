@@ -236,7 +236,8 @@ class Prior(eqx.Module):
     (value in deg, stiffness per deg; 0 = fitted), held by a stiff prior.
     ``pop_mean``, ``pop_coef`` (2D, or ``None``): the population prior of the flexible
     leaves (:mod:`gaitfit.fitting.population`): per leaf its mean and the coefficient of
-    its residual ``coef * (value - mean)`` (not scaled by ``w``)."""
+    its residual ``coef * (value - mean)`` (not scaled by ``w``).  ``flex_scale``: the
+    flexible leaves' ridges relaxed (3D: :data:`~gaitfit.fitting.objective.RELAX_3D`)."""
 
     w: np.ndarray
     limb: np.ndarray
@@ -248,6 +249,8 @@ class Prior(eqx.Module):
     view: np.ndarray | None = None
     pop_mean: dict | None = None
     pop_coef: dict | None = None
+    #: multiplies the flexible leaves' mean-0 ridges (``objective.FLEX_RIDGES``)
+    flex_scale: float = 1.0
 
 
 def observed_joints(w) -> Joints:
