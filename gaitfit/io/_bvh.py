@@ -16,6 +16,7 @@ Positions are in the file's own axes (BVH convention: Y up) and length units.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,6 +28,9 @@ __all__ = ["BvhSkeleton", "parse_bvh", "bvh_positions", "rotation"]
 
 _MAX_JOINTS = 1000
 _AXES = {"X": 0, "Y": 1, "Z": 2}
+_NAME_LINE = re.compile(
+    r"^([ \t]*(?:ROOT|JOINT)[ \t]+)([^{\r\n]*?[^{\s])([ \t]*\{?[ \t]*\r?)$", re.M
+)
 
 
 def rotation(axis: int, deg: np.ndarray) -> np.ndarray:
@@ -82,6 +86,8 @@ def parse_bvh(path) -> BvhSkeleton:
     head, sep, motion = text.partition("MOTION")
     if not sep:
         raise _bad(path, "no MOTION section")
+    # joint names with spaces (3ds Max Biped: "JOINT Bip01 L Thigh"): one token, "_" for " "
+    head = _NAME_LINE.sub(lambda m: m[1] + "_".join(m[2].split()) + m[3], head)
     tok = head.split()
     if not tok or tok[0] != "HIERARCHY":
         raise _bad(path, "must start with HIERARCHY")

@@ -129,23 +129,55 @@ OPENSIM_SEGMENTS: dict[str, tuple[str, ...]] = {
     )
 }
 
-#: BVH joint names tried in order for each canonical joint (cgspeed CMU, Mixamo-style,
-#: Acclaim bone names).  The BVH joint position is the joint centre at the start of the
+#: Bone names per canonical joint, side-neutral: ``@`` is ``Left``/``Right``, ``#`` is
+#: ``l``/``r`` (prefix, ``l_thigh``, ``lThigh``) and ``$`` the side as a suffix
+#: (``thigh_l``, ``thigh.L``).  Upper-arm names come before ``@Shoulder``: in cgspeed,
+#: Mixamo and Xsens rigs that bone is the clavicle, in SMPL and the 3ds Max cgspeed
+#: conversion (131_01) the shoulder joint itself.  Likewise ``@Ankle`` before ``@Foot``
+#: (SMPL's ``left_foot`` is the toe) and ``@Wrist`` before ``@Hand``.
+_BVH_BONES: dict[str, tuple[str, ...]] = {
+    joint: tuple(names.split())
+    for joint, names in (
+        (
+            "shoulder",
+            "@Arm @UpArm @UpperArm #UpperArm #UpArm #Shldr #ShldrBend UpperArm$ "
+            "Upper_Arm$ @Shoulder #Shoulder #humerus",
+        ),
+        (
+            "elbow",
+            "@ForeArm @LowArm @LowerArm @Elbow #ForeArm #ForearmBend #LowerArm #LowArm "
+            "#Elbow LowerArm$ ForeArm$ Elbow$ #radius",
+        ),
+        ("wrist", "@Wrist #wrist Wrist$ @Hand #Hand Hand$"),
+        (
+            "hip",
+            "@UpLeg @UpperLeg @Hip @Thigh #Thigh #ThighBend #UpLeg #UpperLeg #Hip Thigh$ "
+            "UpperLeg$ Hip$ #femur",
+        ),
+        (
+            "knee",
+            "@Leg @LowerLeg @Knee @Shin @Calf #Shin #Calf #Knee #LowerLeg #Leg Calf$ Shin$ "
+            "LowerLeg$ Knee$ #tibia",
+        ),
+        ("ankle", "@Ankle #Ankle Ankle$ @Foot #Foot Foot$"),
+    )
+}
+
+#: BVH joint names tried in order for each canonical joint (cgspeed CMU, Mixamo, Xsens MVN,
+#: SMPL, Daz, 3ds Max Biped, Unreal / Blender side suffixes, Acclaim bone names).  Names
+#: match ignoring case, separators and a namespace or rig prefix (``mixamorig:LeftUpLeg``,
+#: ``mixamorig_LeftUpLeg``, ``Bip01 L Thigh``, ``Character1_LeftUpLeg``): see
+#: ``gaitfit.io._mocap``.  The BVH joint position is the joint centre at the start of the
 #: bone; ``head`` is the midpoint of the Head joint and its end site (the head centre).
 BVH_NAMES: dict[str, tuple[str, ...]] = {
     "head": ("Head", "head"),
-    "r_shoulder": ("RightArm", "RightUpArm", "RightShoulder", "rhumerus"),
-    "l_shoulder": ("LeftArm", "LeftUpArm", "LeftShoulder", "lhumerus"),
-    "r_elbow": ("RightForeArm", "RightLowArm", "RightElbow", "rradius"),
-    "l_elbow": ("LeftForeArm", "LeftLowArm", "LeftElbow", "lradius"),
-    "r_wrist": ("RightWrist", "rwrist", "RightHand"),
-    "l_wrist": ("LeftWrist", "lwrist", "LeftHand"),
-    "r_hip": ("RightUpLeg", "RightHip", "RightThigh", "rfemur"),
-    "l_hip": ("LeftUpLeg", "LeftHip", "LeftThigh", "lfemur"),
-    "r_knee": ("RightLeg", "RightKnee", "RightShin", "rtibia"),
-    "l_knee": ("LeftLeg", "LeftKnee", "LeftShin", "ltibia"),
-    "r_ankle": ("RightFoot", "RightAnkle", "rfoot"),
-    "l_ankle": ("LeftFoot", "LeftAnkle", "lfoot"),
+    **{
+        f"{s}_{joint}": tuple(
+            n.replace("@", side).replace("#", s).replace("$", f"_{s}") for n in names
+        )
+        for s, side in (("r", "Right"), ("l", "Left"))
+        for joint, names in _BVH_BONES.items()
+    },
 }
 
 #: CMU Acclaim bone whose *start* (proximal end) is each joint centre; ``head`` is the

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 import struct
 import warnings
 from dataclasses import dataclass, field
@@ -234,12 +235,50 @@ def _trc(path, *, mapping=None, units=None, up=None):
     return _finish(pos, times, fps, u, "trc", up, None, 1, used)
 
 
+def _name_keys(name: str) -> tuple[str, list[str]]:
+    """``(key, suffix keys)`` of a skeleton joint name: the key is the name without a
+    namespace (``mixamorig:``), lower case, letters and digits only; the suffix keys are
+    the keys of its tails that start at a word boundary (a separator, a lower-to-upper
+    case change or a digit-letter change), so ``mixamorig_LeftUpLeg`` and ``Bip01 L
+    Thigh`` match ``LeftUpLeg`` and ``lThigh`` but ``RightUpperLeg`` does not match
+    ``rLeg``."""
+    n = name.rsplit(":", 1)[-1]
+    tails = []
+    for i in range(1, len(n)):
+        a, b = n[i - 1], n[i]
+        if b.isalnum() and (
+            not a.isalnum() or (a.islower() and b.isupper()) or (a.isdigit() != b.isdigit())
+        ):
+            tails.append(re.sub(r"[^a-z0-9]", "", n[i:].lower()))
+    return re.sub(r"[^a-z0-9]", "", n.lower()), tails
+
+
 def _pick(names: list[str], candidates: tuple[str, ...]) -> int | None:
-    low = {n.rsplit(":", 1)[-1].lower(): i for i, n in enumerate(names)}
-    for c in candidates:
-        if c.lower() in low:
-            return low[c.lower()]
+    """The first joint named like a candidate (candidates in order, exact keys first, then
+    a rig prefix left out), or None."""
+    keys = [_name_keys(n) for n in names]
+    cands = [re.sub(r"[^a-z0-9]", "", c.lower()) for c in candidates]
+    for c in cands:
+        for i, (key, _) in enumerate(keys):
+            if key == c:
+                return i
+    for c in cands:
+        for i, (_, tails) in enumerate(keys):
+            if c in tails:
+                return i
     return None
+
+
+def _head_top(sk, j: int) -> int | None:
+    """A leaf joint under the head joint ``j`` that marks the top of the head (Mixamo's
+    ``HeadTop_End``, 3ds Max's ``Head_Nub``), or None."""
+    kids = [c for c, p in enumerate(sk.parents) if p == j]
+    leaves = [c for c in kids if c not in sk.parents]
+    for c in leaves:
+        key = _name_keys(sk.names[c])[0]
+        if any(t in key for t in ("top", "end", "nub")):
+            return c
+    return leaves[0] if len(kids) == 1 and leaves else None
 
 
 @_guard("BVH")
@@ -254,9 +293,13 @@ def _bvh(path, *, units=None, scale=None, up=None):
         j = _pick(sk.names, BVH_NAMES[joint])
         if j is None:
             continue
+        top = _head_top(sk, j) if joint == "head" and j not in ends else None
         if joint == "head" and j in ends:
             pos[:, k] = 0.5 * (jpos[:, j] + ends[j])
             used[joint] = (sk.names[j], "End Site")
+        elif top is not None:
+            pos[:, k] = 0.5 * (jpos[:, j] + jpos[:, top])
+            used[joint] = (sk.names[j], sk.names[top])
         else:
             pos[:, k] = jpos[:, j]
             used[joint] = (sk.names[j],)
@@ -268,7 +311,10 @@ def _bvh(path, *, units=None, scale=None, up=None):
         pos, u = pos * float(scale), "m"
     elif units is not None:
         u = _norm_units(units)
-    elif _CGSPEED & set(sk.names):
+    elif _CGSPEED & set(sk.names) and _guess_units(pos) == "unknown":
+        # cgspeed's joint names are common in other rigs too (LeftHip, LowerBack): a
+        # figure of a person's height in m, cm, mm or inches keeps its units (labelled
+        # from that height); the CMU unit (a person ~30 units tall) is converted
         pos, u = pos * CMU_UNIT_M, "m"
     else:
         u = _guess_units(pos)
@@ -284,7 +330,7 @@ def _guess_units(pos: np.ndarray) -> str:
         ankles = [JOINTS.index("r_ankle"), JOINTS.index("l_ankle")]
         d = pos[:, JOINTS.index("head")] - np.nanmean(pos[:, ankles], axis=1)
         h = float(np.nanmedian(np.linalg.norm(d, axis=-1)))
-    for lo, name in ((1.0, "m"), (100.0, "cm"), (1000.0, "mm")):
+    for lo, name in ((1.0, "m"), (100.0, "cm"), (1000.0, "mm"), (1.0 / 0.0254, "in")):
         if lo <= h <= 2.2 * lo:
             return name
     return "unknown"
