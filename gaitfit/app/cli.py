@@ -7,6 +7,7 @@ stderr beginning ``gaitfit: error:``; never a traceback, never a partly written 
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sys
@@ -14,7 +15,7 @@ import warnings
 from pathlib import Path
 
 from .. import runtime
-from ..errors import GaitfitError
+from ..errors import GaitfitError, GaitfitWarning
 from .options import build_parser
 
 __all__ = ["main", "build_parser"]
@@ -299,6 +300,29 @@ _COMMANDS = {
 }
 
 
+def _keep_warning(said: list[str], message, category, filename, lineno, file=None, line=None):
+    """``warnings.showwarning`` of a command: a :class:`GaitfitWarning` (a reader's note,
+    such as a left-out reference pose) is kept for :func:`_print_warnings`; any other
+    warning (numpy's RuntimeWarning on an all-NaN slice ...) is not for the terminal
+    (``GAITFIT_DEBUG=1`` shows it)."""
+    if issubclass(category, GaitfitWarning):
+        text = " ".join(str(message).split())
+        if text not in said:
+            said.append(text)
+    elif os.environ.get("GAITFIT_DEBUG"):
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def _print_warnings(said: list[str], args, rc: int) -> None:
+    """A successful command's kept warnings, one ``warning:`` line each on stdout (as the
+    analyze table prints a fit's), unless stdout carries JSON (``--json -``); a failed
+    command says only its one error line."""
+    if rc != 0 or not said or "-" in (getattr(args, "json", None), getattr(args, "jsonl", None)):
+        return
+    for text in said:
+        print(f"warning: {text}")
+
+
 def main(argv=None) -> int:
     """Entry point: returns the exit status (0 ok, 2 bad input, 3 internal error)."""
     parser = build_parser()
@@ -309,9 +333,13 @@ def main(argv=None) -> int:
             return EXIT_BAD_INPUT
         one = (args.command == "analyze" and len(args.inputs) == 1) or args.command == "roundtrip"
         runtime.configure(fast=one)
+        said: list[str] = []
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", category=DeprecationWarning)
-            return int(_COMMANDS[args.command](args) or 0)
+            warnings.showwarning = functools.partial(_keep_warning, said)
+            rc = int(_COMMANDS[args.command](args) or 0)
+        _print_warnings(said, args, rc)
+        return rc
     except GaitfitError as e:
         msg = " ".join(str(e).split())
         print(f"gaitfit: error: {msg}", file=sys.stderr)
