@@ -70,6 +70,12 @@ def warning_text(d: dg.Diagnostic) -> str:
             f"fitted frames {d.start}-{d.stop - 1} of {d.n_frames}, the longest stretch "
             "of steady walking (standing, turning or other moves left out)"
         )
+    if isinstance(d, dg.Spikes):
+        return (
+            f"glitches left out of the fit: {d.samples} joint position"
+            f"{'s' if d.samples != 1 else ''} in {d.frames} frame{'s' if d.frames != 1 else ''} "
+            "far from the joint's motion in the frames around (a swapped marker, a bad frame)"
+        )
     if isinstance(d, dg.Thinned):
         return _thinned(d)
     if isinstance(d, dg.CorrelatedResiduals):

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 __all__ = [
     "Diagnostic",
     "SteadyWindow",
+    "Spikes",
     "Thinned",
     "CorrelatedResiduals",
     "UnreliableHips",
@@ -38,6 +39,16 @@ class SteadyWindow(Diagnostic):
     start: int
     stop: int
     n_frames: int
+
+
+@dataclass(frozen=True)
+class Spikes(Diagnostic):
+    """3D: ``samples`` joint positions in ``frames`` frames were glitches (far from the
+    joint's motion in the frames around them) and were left out
+    (:func:`gaitfit.fitting.window.drop_spikes`)."""
+
+    samples: int
+    frames: int
 
 
 @dataclass(frozen=True)

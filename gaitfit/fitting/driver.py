@@ -19,7 +19,7 @@ from .. import runtime
 from ..core.bodyframe import estimate_period
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from .diagnostics import DegenerateView, SteadyWindow
+from .diagnostics import DegenerateView, Spikes, SteadyWindow
 from .forward import FLEX_KEYS, with_flex
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
@@ -27,7 +27,7 @@ from .problem import FitData, FitOptions, FitResult, Prior
 from .solver import Run, solve_robust
 from .start import pad_data, pad_theta, setup_2d, setup_3d, starts_2d, to_jnp
 from .uncertainty import assess
-from .window import steady_window
+from .window import drop_spikes, steady_window
 
 __all__ = [
     "Problem",
@@ -134,10 +134,13 @@ def build_problem(
     n_all, window = traj.n_frames, None
     view = _view_prior(azimuth_deg, elevation_deg) if traj.dim == 2 else None
     if traj.dim == 3:
+        traj, n_spikes, f_spikes = drop_spikes(traj)
         window, traj, period_init = _window_3d(traj, period_s, up)
         theta, data, diags, _ = setup_3d(traj, joints, period_init, up, opts)
         if window is not None:
             diags.insert(0, SteadyWindow(window[0], window[1], n_all))
+        if n_spikes:
+            diags.insert(0, Spikes(n_spikes, f_spikes))
         starts = [theta]
     else:
         hint = azimuth_deg if azimuth_deg is not None else azimuth_hint

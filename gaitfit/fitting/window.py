@@ -10,7 +10,7 @@ from ..core.bodyframe import estimate_period, up_vector
 from ..core.trajectory import JOINT_INDEX as _J
 from ..errors import GaitfitError
 
-__all__ = ["movavg", "steady_window"]
+__all__ = ["drop_spikes", "movavg", "steady_window"]
 
 
 def movavg(x, w):
@@ -20,6 +20,38 @@ def movavg(x, w):
     num = np.convolve(np.where(ok, x, 0.0), k, "same")
     den = np.convolve(ok.astype(float), k, "same")
     return np.where(den > 0.3 * k.size, num / np.maximum(den, 1e-300), np.nan)
+
+
+#: a sample this far (in figure heights) from the median of its joint over 7 frames is a
+#: glitch, not motion: on every real recording in shared/data/external (CMU C3D, BVH,
+#: ASF/AMC at 120 Hz; KinectGait's noisy joints at 30 Hz) and on a CMU walk resampled to
+#: 24 Hz no sample is more than 0.24 away
+SPIKE_HEIGHTS = 0.5
+
+
+def drop_spikes(traj, half: int = 3):
+    """``(traj, samples, frames)``: ``traj`` with gross single-sample glitches (a marker
+    swapped in for one frame, a frame of garbage, a joint thrown metres away) made
+    missing, and how many samples in how many frames that were.
+
+    A sample is a glitch when it lies more than :data:`SPIKE_HEIGHTS` figure heights (the
+    median over frames of the joints' bounding-box diagonal) from the per-axis median of
+    its joint over ``2 half + 1`` frames; runs of up to ``half`` frames are found.  One
+    such frame pulled a 3D fit of a CMU walk off (not converged, Cm null)."""
+    p = np.array(traj.positions, float)  # a copy: the caller's array stays as it is
+    F = p.shape[0]
+    if F < 2 * half + 1:
+        return traj, 0, 0
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows and frames
+        size = np.nanmedian(np.linalg.norm(np.nanmax(p, 1) - np.nanmin(p, 1), axis=-1))
+        pad = np.pad(p, ((half, half), (0, 0), (0, 0)), constant_values=np.nan)
+        med = np.nanmedian(np.stack([pad[k : k + F] for k in range(2 * half + 1)]), axis=0)
+        bad = np.linalg.norm(p - med, axis=-1) > SPIKE_HEIGHTS * size
+    if not (np.isfinite(size) and size > 0) or not bad.any():
+        return traj, 0, 0
+    p[bad] = np.nan
+    return traj.with_positions(p), int(bad.sum()), int(bad.any(1).sum())
 
 
 def steady_window(traj, period_s, up, max_turn_deg=45.0):
