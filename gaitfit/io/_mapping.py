@@ -7,7 +7,7 @@ Marker sets (C3D, TRC):
   LFHD/RFHD/LBHD/RBHD; shoulders LSHO/RSHO; elbows LELB/RELB; wrist centres = midpoint of
   LWRA/LWRB (RWRA/RWRB); knees LKNE/RKNE; ankles LANK/RANK; hip joint centres from the
   pelvis markers (CMU LFWT/RFWT front waist ~ ASIS, LBWT/RBWT back waist ~ PSIS; Plug-in Gait
-  LASI/RASI, LPSI/RPSI) by the regression in :func:`hip_joint_centres`.
+  LASI/RASI, LPSI/RPSI or SACR) by the regression in :func:`hip_joint_centres`.
 - The OpenSim example marker sets (Gait2354 / Gait2392 ``subject01_walk1.trc``: ``R.ASIS``,
   ``L.ASIS``, ``V.Sacral``, thigh and shank clusters, ``R.Heel``, ``R.Acromium``,
   ``R.Elbow``, ``R.Wrist.Med``/``.Lat``, ``Top.Head`` ...), names matched ignoring case and
@@ -76,8 +76,13 @@ CMU_MARKERS: dict[str, tuple[str, ...]] = {
     "r_ankle": ("RANK",),
     "l_ankle": ("LANK",),
 }
-#: Pelvis marker aliases: (left ASIS, right ASIS, left PSIS, right PSIS).
-_PELVIS_SETS = (("LFWT", "RFWT", "LBWT", "RBWT"), ("LASI", "RASI", "LPSI", "RPSI"))
+#: Pelvis marker aliases: (left ASIS, right ASIS, left PSIS, right PSIS); Plug-in Gait's
+#: single sacral marker SACR stands for the midpoint of the two PSIS (as OpenSim's V.Sacral).
+_PELVIS_SETS = (
+    ("LFWT", "RFWT", "LBWT", "RBWT"),
+    ("LASI", "RASI", "LPSI", "RPSI"),
+    ("LASI", "RASI", "SACR", "SACR"),
+)
 
 #: What to tell a user whose marker set is not recognised (the CLI's ``--map`` option).
 MAPPING_HELP = (
@@ -653,5 +658,5 @@ def map_markers(
         r, l = hip_joint_centres(*(data[:, i] for i in pelvis))
         out[:, JOINTS.index("r_hip")] = r
         out[:, JOINTS.index("l_hip")] = l
-        used["r_hip"] = used["l_hip"] = tuple(labels[i] for i in pelvis)
+        used["r_hip"] = used["l_hip"] = tuple(dict.fromkeys(labels[i] for i in pelvis))
     return out, used, "cmu"

@@ -313,3 +313,21 @@ def test_trc_rows_beyond_numframes_are_ignored_with_one_warning(opensim_trial, t
         with pytest.warns(GaitfitWarning, match="5 data rows and 2 filler rows of tabs after"):
             got = read_trajectory(p)
     assert got.n_frames == n - 5
+
+
+def test_plugin_gait_sacr_gives_hip_centres():
+    """Plug-in Gait files often carry one sacral marker (SACR) instead of LPSI/RPSI: it is
+    the PSIS midpoint of Bell's regression, so the hips come back exactly (found by a sweep:
+    02_01.c3d relabelled LASI/RASI/SACR gave no hips and Cm null)."""
+    tr = synthesize(pattern("1.10-4.00", torso_length=TORSO_MM), fps=60.0, cycles=2, units="mm")
+    r, l = tr.joint("r_hip"), tr.joint("l_hip")
+    lasi, rasi, sacr = hip_markers_from_centres(r, l, forward=[1.0, 0.0, 0.0])
+    pairs = (("SHO", "shoulder"), ("ELB", "elbow"), ("KNE", "knee"), ("ANK", "ankle"))
+    others = {f"{s.upper()}{m}": f"{s}_{j}" for s in "lr" for m, j in pairs}
+    labels = [f"Subj:{m}" for m in ("LASI", "RASI", "SACR", *others)]
+    data = np.stack([lasi, rasi, sacr] + [tr.joint(j) for j in others.values()], axis=1)
+    pos, used, how = map_markers(labels, data)
+    assert how == "cmu"
+    np.testing.assert_allclose(pos[:, JOINT_INDEX["r_hip"]], r, atol=1e-9)
+    np.testing.assert_allclose(pos[:, JOINT_INDEX["l_hip"]], l, atol=1e-9)
+    assert used["r_hip"] == ("Subj:LASI", "Subj:RASI", "Subj:SACR")
