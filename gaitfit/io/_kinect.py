@@ -3,7 +3,9 @@
 20 joints a frame, each frame starting with ``Head``; metres in Kinect v1 camera space
 (x lateral, y up, z depth away from the sensor); no timestamps (the skeleton stream is
 nominally 30 Hz).  Every frame must list the same joints (a short last frame means a
-truncated file); a joint at exactly (0, 0, 0) (Kinect: not tracked) is missing.  Own parser: the format is a trivial text layout with no library.
+truncated file); a joint at exactly (0, 0, 0) (Kinect: not tracked) is missing.  Decimal
+commas (a file written under a decimal-comma locale) are read as decimal points.  Own
+parser: the format is a trivial text layout with no library.
 """
 
 from __future__ import annotations
@@ -68,6 +70,14 @@ def read_kinect_joints(path) -> tuple[list[str], np.ndarray]:
     try:
         vals = np.array(flat, dtype=float).reshape(-1, 3)
     except ValueError:
+        vals = None
+    if vals is None and any("," in v for v in flat):
+        # written under a decimal-comma locale ("Head;0,0709;0,906;2,885"): ';' separates
+        try:
+            vals = np.array([v.replace(",", ".") for v in flat], dtype=float).reshape(-1, 3)
+        except ValueError:
+            vals = None
+    if vals is None:
         raise GaitfitError(f"{bad} (a coordinate is not a number)") from None
     xyz = np.full((len(frames), len(names), 3), np.nan)
     fi, ji = np.array(where).T
