@@ -396,14 +396,29 @@ def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s
     if fps is None:
         raise GaitfitError("estimate_period needs fps")
     p = positions_array(data)
-    sep = p[:, _RA] - p[:, _LA]
-    # the component of the ankle separation with the largest variance (the forward one)
+    # the ankle separation; where one ankle is never seen, the knees', else one ankle's
+    # (or knee's) offset from the hips: each swings once per gait cycle
+    rk, lk = JOINT_INDEX["r_knee"], JOINT_INDEX["l_knee"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: tested below
-        var = np.nanvar(sep, axis=0)
+        hips = np.nanmean(p[:, [_RH, _LH]], axis=1)
+        for a, b in ((_RA, _LA), (rk, lk)):
+            sep = p[:, a] - p[:, b]
+            # the component with the largest variance (the forward one)
+            var = np.nanvar(sep, axis=0)
+            if np.any(np.isfinite(var)):
+                break
+        else:
+            for a in (_RA, _LA, rk, lk):
+                sep = p[:, a] - hips
+                var = np.nanvar(sep, axis=0)
+                if np.any(np.isfinite(var)):
+                    break
     if not np.any(np.isfinite(var)):
-        # fall back: wrists, knees
-        raise GaitfitError("cannot estimate the gait period: the ankles are never both seen")
+        raise GaitfitError(
+            "cannot estimate the gait period: no ankle or knee is ever seen together with "
+            "its partner or the hips; give the period (--period SECONDS)"
+        )
     sig = _forward_separation(p, sep)
     if sig is None:
         sig = sep[:, int(np.nanargmax(var))]
