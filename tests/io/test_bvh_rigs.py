@@ -111,9 +111,9 @@ RIGS = {
 }
 
 
-def _bvh_text(name, scale: float = 1.0, crlf: bool = False) -> str:
+def _bvh_text(name, scale: float = 1.0, crlf: bool = False, bones=_BONES) -> str:
     kids: dict[str, list] = {}
-    for b, p, off in _BONES:
+    for b, p, off in bones:
         kids.setdefault(p, []).append((b, off))
     out = ["HIERARCHY"]
 
@@ -134,7 +134,7 @@ def _bvh_text(name, scale: float = 1.0, crlf: bool = False) -> str:
         out.append(t + "}")
 
     joint("pelvis", (0, 0, 0), 0)
-    n_ch = 6 + 3 * len(_BONES)
+    n_ch = 6 + 3 * len(bones)
     frame = " ".join(["0"] * n_ch)
     out += ["MOTION", "Frames: 3", "Frame Time: 0.0333333"] + [frame] * 3
     return ("\r\n" if crlf else "\n").join(out) + "\n"
@@ -195,3 +195,15 @@ def test_cgspeed_names_in_other_units_are_not_converted(tmp_path, scale, units):
     np.testing.assert_allclose(
         tr.joint("l_knee")[0], _truth(0.18)["Lknee"] * 0.0254 / 0.45, rtol=1e-5
     )
+
+
+def test_mixamo_head_top_leaf_gives_the_head_centre(tmp_path):
+    """Mixamo ends the head with a HeadTop_End joint (no End Site on Head): the head is
+    the midpoint of the two, as with an end site."""
+    bones = [*_BONES, ("headtop", "head", (0, 10, 0))]
+    spec = RIGS["mixamo"] + ", headtop=mixamorig:HeadTop_End"
+    p = tmp_path / "m.bvh"
+    p.write_text(_bvh_text(_side(spec), bones=bones))
+    tr, info = read_mocap(p)
+    np.testing.assert_allclose(tr.joint("head")[0], _truth()["head"] + [0, 5, 0], atol=1e-9)
+    assert info.sources["head"] == ("mixamorig:Head", "mixamorig:HeadTop_End")
