@@ -31,11 +31,25 @@ def _fps_from_times(times: np.ndarray, default: float = 30.0) -> float:
     return default
 
 
+def _meta_fps(path, text: str) -> float:
+    """The ``# fps:`` line's rate: a positive number, else a GaitfitError."""
+    try:
+        fps = float(text)
+    except ValueError:
+        fps = math.nan
+    if not (math.isfinite(fps) and fps > 0):
+        raise GaitfitError(
+            f"{path}: '# fps: {text[:20]}' must be a positive number of frames per second; "
+            "fix the line or delete it (the rate is then taken from the time column)"
+        )
+    return fps
+
+
 def read_csv(path, *, units: str | None = None, coords: str | None = None) -> Trajectory:
     """Read a canonical trajectory CSV into a :class:`Trajectory`."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # Excel's "CSV UTF-8" starts with a BOM
     except UnicodeDecodeError:
         raise GaitfitError(f"{path}: not a text CSV file (undecodable bytes)") from None
     meta: dict[str, str] = {}
@@ -114,7 +128,7 @@ def read_csv(path, *, units: str | None = None, coords: str | None = None) -> Tr
                 pos[:, j, a] = arr[:, col[key]]
     # a joint seen only partly (x without y) is missing
     pos[~np.all(np.isfinite(pos), axis=-1)] = np.nan
-    fps = float(meta["fps"]) if "fps" in meta else _fps_from_times(times)
+    fps = _meta_fps(path, meta["fps"]) if "fps" in meta else _fps_from_times(times)
     return Trajectory(
         positions=pos,
         times=times,

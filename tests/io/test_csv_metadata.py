@@ -1,0 +1,49 @@
+"""Trajectory CSVs as users write them: a byte-order mark, a bad ``# fps:`` line.
+
+Found by a sweep: Excel's "CSV UTF-8" (a BOM before the first line) was refused with
+"first column must be 'time', got '\\ufeff# units: m'"; ``# fps: abc``, ``0`` and ``nan``
+ended as internal errors (ValueError, ZeroDivisionError) in ``gaitfit analyze``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitfit import io
+from gaitfit.app.cli import main
+from gaitfit.errors import GaitfitError
+from gaitfit.model.patterns import pattern
+from gaitfit.model.walker import synthesize
+
+
+@pytest.fixture
+def csv_text(tmp_path):
+    tr = synthesize(pattern("1.10-4.00", torso_length=500.0), fps=50.0, cycles=2, units="mm")
+    p = tmp_path / "w.csv"
+    io.write_trajectory(p, tr)
+    text = p.read_text()
+    assert "# fps: 50" in text
+    return tr, text
+
+
+def test_byte_order_mark_is_read(tmp_path, csv_text):
+    tr, text = csv_text
+    p = tmp_path / "bom.csv"
+    p.write_text(text, encoding="utf-8-sig")
+    got = io.read_trajectory(p)
+    assert got.fps == 50.0 and got.units == "mm"
+    np.testing.assert_allclose(got.positions, tr.positions, rtol=1e-8)  # 9 digits written
+
+
+@pytest.mark.parametrize("bad", ["abc", "0", "-50", "nan", "inf", ""])
+def test_bad_fps_line_is_a_clear_error(tmp_path, capfd, csv_text, bad):
+    _, text = csv_text
+    p = tmp_path / "fps.csv"
+    p.write_text(text.replace("# fps: 50", f"# fps: {bad}"))
+    with pytest.raises(GaitfitError, match="must be a positive number of frames per second"):
+        io.read_trajectory(p)
+    capfd.readouterr()
+    assert main(["analyze", str(p)]) == 2
+    err = capfd.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("gaitfit: error:") and "internal" not in err[0]
