@@ -426,6 +426,12 @@ def estimate_period(data, fps: float | None = None, *, min_s: float = 0.4, max_s
     x = np.where(ok, sig - np.nanmean(sig), 0.0)
     n = x.size
     lo, hi = int(max(2, math.floor(min_s * fps))), int(min(n - 2, math.ceil(max_s * fps)))
+    if hi <= lo + 2 and n / fps >= 2 * min_s:
+        raise GaitfitError(
+            f"{fps:.3g} frames per second is too few to follow a gait cycle (a {max_s:g} s "
+            f"cycle would span {max_s * fps:.1f} frames): check that the times are in seconds "
+            "(not frame numbers or milliseconds) or give the right frame rate"
+        )
     if hi <= lo + 2:
         raise GaitfitError(
             f"recording too short ({n / fps:.2f} s) to find a gait cycle; need at least "

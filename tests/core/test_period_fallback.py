@@ -37,3 +37,13 @@ def test_no_leg_joint_says_to_give_the_period():
     pos[:, [JOINT_INDEX[j] for j in ("l_ankle", "r_ankle", "l_knee", "r_knee")]] = np.nan
     with pytest.raises(GaitfitError, match=r"--period SECONDS"):
         estimate_period(tr.with_positions(pos))
+
+
+@pytest.mark.parametrize("fps", [1.0, 0.12])  # times in frame numbers, in milliseconds
+def test_times_not_in_seconds_are_named_as_the_cause(fps):
+    """Found by a sweep: a CSV whose time column held frame numbers (fps 1) was refused
+    as 'recording too short (316.00 s) to find a gait cycle; need at least 0.8 s'."""
+    tr = synthesize(pattern("1.10-4.00"), fps=120.0, cycles=3)
+    slow = tr.__class__.from_array(np.asarray(tr.positions), fps=fps)
+    with pytest.raises(GaitfitError, match=r"times are in seconds \(not frame numbers"):
+        estimate_period(slow)
