@@ -3,7 +3,8 @@
 CSV header: ``time,<joint>_x,<joint>_y[,<joint>_z]`` for the 13 canonical joints in order;
 an empty cell means missing.  Extra columns are an error (the message lists them);
 missing joint columns are read as NaN.  Optional ``# key: value`` comment lines at the top
-carry ``units``, ``coords`` and ``fps``.
+carry ``units``, ``coords`` and ``fps``; without a ``coords`` line, 2D points whose head
+has a smaller y than the ankles are image coordinates (y down), anything else world.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -135,8 +137,23 @@ def read_csv(path, *, units: str | None = None, coords: str | None = None) -> Tr
         joints=JOINTS,
         fps=fps,
         units=units or meta.get("units", "unknown"),
-        coords=coords or meta.get("coords", "world"),
+        coords=coords or meta.get("coords") or _guess_coords(pos),
     )
+
+
+def _guess_coords(pos: np.ndarray) -> str:
+    """``coords`` of a file that does not say: 2D points whose head has a smaller y than
+    the ankles (in 90 % of the frames) are image coordinates (y down, as every tracker
+    and OpenCV write them), anything else is ``"world"``.  Read as world (y up), such tracks put the
+    walker upside down and the fit looks at it from straight above."""
+    if pos.shape[2] != 2:
+        return "world"
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # frames with no ankle
+        ankles = np.nanmean(pos[:, [JOINTS.index("r_ankle"), JOINTS.index("l_ankle")], 1], 1)
+        d = pos[:, JOINTS.index("head"), 1] - ankles
+    d = d[np.isfinite(d)]
+    return "image" if d.size and np.median(d) < 0 and np.mean(d < 0) > 0.9 else "world"
 
 
 def write_csv(path, traj: Trajectory) -> None:

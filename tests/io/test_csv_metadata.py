@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitfit import io
+from gaitfit import Trajectory, io
 from gaitfit.app.cli import main
 from gaitfit.errors import GaitfitError
 from gaitfit.model.patterns import pattern
@@ -47,3 +47,29 @@ def test_bad_fps_line_is_a_clear_error(tmp_path, capfd, csv_text, bad):
     assert main(["analyze", str(p)]) == 2
     err = capfd.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith("gaitfit: error:") and "internal" not in err[0]
+
+
+def test_2d_tracks_without_a_coords_line_are_image_coordinates(tmp_path):
+    """Found by a sweep: ``gaitfit track`` output with its ``#`` lines removed (as another
+    tracker writes pixels) was read as world coordinates, y up: the walker stood on its
+    head and the fit ended at elevation 90 deg, Cm 0.71 for a 0.65 walker."""
+    from gaitfit.model.camera import Camera, project
+
+    tr = synthesize(pattern("1.10-4.00"), fps=30.0, cycles=2)
+    xy = np.asarray(project(Camera(azimuth_deg=45.0), np.asarray(tr.positions)))
+    img = Trajectory.from_array(xy, fps=30.0, units="px", coords="image")
+    lines = [ln for ln in _csv(tmp_path / "t.csv", img).splitlines() if not ln.startswith("#")]
+    (tmp_path / "bare.csv").write_text("\n".join(lines) + "\n")
+    assert io.read_trajectory(tmp_path / "bare.csv").coords == "image"
+    up = img.with_positions(np.asarray(img.positions) * [1.0, -1.0])  # y up: world
+    lines = [ln for ln in _csv(tmp_path / "u.csv", up).splitlines() if not ln.startswith("#")]
+    (tmp_path / "bare_up.csv").write_text("\n".join(lines) + "\n")
+    assert io.read_trajectory(tmp_path / "bare_up.csv").coords == "world"
+    # a coords line is obeyed as written
+    (tmp_path / "said.csv").write_text("# coords: world\n" + "\n".join(lines) + "\n")
+    assert io.read_trajectory(tmp_path / "said.csv").coords == "world"
+
+
+def _csv(path, traj) -> str:
+    io.write_trajectory(path, traj)
+    return path.read_text()
