@@ -43,7 +43,7 @@ class SteadyWindow(Diagnostic):
 
 @dataclass(frozen=True)
 class Spikes(Diagnostic):
-    """3D: ``samples`` joint positions in ``frames`` frames were glitches (far from the
+    """``samples`` joint positions in ``frames`` frames were glitches (far from the
     joint's motion in the frames around them) and were left out
     (:func:`gaitfit.fitting.window.drop_spikes`)."""
 

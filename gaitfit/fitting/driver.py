@@ -133,14 +133,12 @@ def build_problem(
     opts = options or FitOptions()
     n_all, window = traj.n_frames, None
     view = _view_prior(azimuth_deg, elevation_deg) if traj.dim == 2 else None
+    traj, n_spikes, f_spikes = drop_spikes(traj)
     if traj.dim == 3:
-        traj, n_spikes, f_spikes = drop_spikes(traj)
         window, traj, period_init = _window_3d(traj, period_s, up)
         theta, data, diags, _ = setup_3d(traj, joints, period_init, up, opts)
         if window is not None:
             diags.insert(0, SteadyWindow(window[0], window[1], n_all))
-        if n_spikes:
-            diags.insert(0, Spikes(n_spikes, f_spikes))
         starts = [theta]
     else:
         hint = azimuth_deg if azimuth_deg is not None else azimuth_hint
@@ -148,6 +146,8 @@ def build_problem(
         if elevation_deg is not None:
             theta["el"] = np.array(float(elevation_deg))
         starts = starts_2d(theta, info, azimuth_hint, fixed_azimuth=azimuth_deg)
+    if n_spikes:
+        diags.insert(0, Spikes(n_spikes, f_spikes))
     data, _, T_real, _ = pad_data(data, theta)
     starts = [pad_theta(s, data.B.shape[1]) for s in starts]
     pop = None

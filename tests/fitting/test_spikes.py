@@ -76,3 +76,20 @@ def test_fit_with_a_bad_frame_converges_and_says_so():
         "glitches left out of the fit: 13 joint positions in 1 frame" in w
         for w in warning_texts(res)
     )
+
+
+def test_2d_tracks_glitch_left_out_before_the_fit():
+    """Found by a sweep: one head sample 3000 px off in the tracks of a rendered CMU walk
+    left the 2D fit unconverged (rms 47 px, torsion ratio 0.62 for 0.76)."""
+    from gaitfit import Trajectory
+    from gaitfit.fitting import diagnostics as dg
+    from gaitfit.fitting.driver import build_problem
+    from gaitfit.model.camera import Camera, project
+
+    _, tr = _walker()
+    xy = np.array(project(Camera(azimuth_deg=45.0), np.asarray(tr.positions) / 500.0))
+    xy[150, JOINT_INDEX["head"], 0] += 3000.0
+    img = Trajectory.from_array(xy, fps=tr.fps, units="px", coords="image")
+    pb = build_problem(img)
+    assert dg.Spikes(1, 1) in pb.diagnostics
+    assert int(np.sum(np.asarray(pb.data.w))) == int(np.isfinite(xy).all(-1).sum()) - 1
