@@ -26,6 +26,16 @@ from gaitfit.model.walker import synthesize
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.fixture(autouse=True)
+def _process_settings(monkeypatch, tmp_path_factory):
+    """main() configures the process: not the -O0 compile (before any JAX backend it
+    would hold for the session) and not the user's XLA cache (as tests/app/test_bad_input)."""
+    monkeypatch.setenv("GAITFIT_FAST_COMPILE", "0")
+    d = tmp_path_factory.getbasetemp() / "jax-cache"
+    d.mkdir(exist_ok=True)
+    monkeypatch.setenv("GAITFIT_CACHE_DIR", str(d))
+
+
 def _noisy(fail: bool):
     def cmd(args):
         warnings.warn("Mean of empty slice", RuntimeWarning, stacklevel=1)

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from gaitfit import Trajectory, io
-from gaitfit.app.cli import main
 from gaitfit.errors import GaitfitError
 from gaitfit.model.patterns import pattern
 from gaitfit.model.walker import synthesize
@@ -37,16 +36,13 @@ def test_byte_order_mark_is_read(tmp_path, csv_text):
 
 
 @pytest.mark.parametrize("bad", ["abc", "0", "-50", "nan", "inf", ""])
-def test_bad_fps_line_is_a_clear_error(tmp_path, capfd, csv_text, bad):
+def test_bad_fps_line_is_a_clear_error(tmp_path, csv_text, bad):
+    """A GaitfitError (the CLI's one 'gaitfit: error:' line), not a ValueError."""
     _, text = csv_text
     p = tmp_path / "fps.csv"
     p.write_text(text.replace("# fps: 50", f"# fps: {bad}"))
     with pytest.raises(GaitfitError, match="must be a positive number of frames per second"):
         io.read_trajectory(p)
-    capfd.readouterr()
-    assert main(["analyze", str(p)]) == 2
-    err = capfd.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith("gaitfit: error:") and "internal" not in err[0]
 
 
 def test_2d_tracks_without_a_coords_line_are_image_coordinates(tmp_path):
