@@ -345,7 +345,8 @@ def _find_asf(path: Path) -> Path:
     if len(asfs) == 1:
         return asfs[0]
     raise GaitfitError(
-        f"{path}: cannot find its skeleton {cand.name} in {path.parent}; pass asf=PATH"
+        f"{path}: cannot find its skeleton {cand.name} in {path.parent}; give it with "
+        "--asf PATH (gaitfit analyze; from Python: asf=PATH) or put it beside the .amc"
     )
 
 
