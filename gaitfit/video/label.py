@@ -216,6 +216,11 @@ def label(
         D = dets[t][lengths[ids[t]] >= 5]
         if len(D) >= 5:
             ext.append(np.ptp(D[:, 1]))
+    if not ext and n_frames < 5:  # no tracklet can last 5 frames
+        raise GaitfitError(
+            f"the video has only {n_frames} frame{'s' if n_frames != 1 else ''}; a walk needs "
+            "at least one gait cycle (about a second) of frames"
+        )
     if not ext:
         raise GaitfitError("no frame has 5 or more persistent dots; is this a point-light walker?")
     ext = float(np.median(ext))
