@@ -19,7 +19,7 @@ from .. import runtime
 from ..core.bodyframe import estimate_period
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from .diagnostics import DegenerateView, SteadyWindow
+from .diagnostics import DegenerateView, Spikes, SteadyWindow
 from .forward import FLEX_KEYS, with_flex
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
@@ -27,7 +27,7 @@ from .problem import FitData, FitOptions, FitResult, Prior
 from .solver import Run, solve_robust
 from .start import pad_data, pad_theta, setup_2d, setup_3d, starts_2d, to_jnp
 from .uncertainty import assess
-from .window import steady_window
+from .window import drop_spikes, steady_window
 
 __all__ = [
     "Problem",
@@ -133,6 +133,7 @@ def build_problem(
     opts = options or FitOptions()
     n_all, window = traj.n_frames, None
     view = _view_prior(azimuth_deg, elevation_deg) if traj.dim == 2 else None
+    traj, n_spikes, f_spikes = drop_spikes(traj)
     if traj.dim == 3:
         window, traj, period_init = _window_3d(traj, period_s, up)
         theta, data, diags, _ = setup_3d(traj, joints, period_init, up, opts)
@@ -145,6 +146,8 @@ def build_problem(
         if elevation_deg is not None:
             theta["el"] = np.array(float(elevation_deg))
         starts = starts_2d(theta, info, azimuth_hint, fixed_azimuth=azimuth_deg)
+    if n_spikes:
+        diags.insert(0, Spikes(n_spikes, f_spikes))
     data, _, T_real, _ = pad_data(data, theta)
     starts = [pad_theta(s, data.B.shape[1]) for s in starts]
     pop = None

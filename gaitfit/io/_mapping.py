@@ -7,7 +7,7 @@ Marker sets (C3D, TRC):
   LFHD/RFHD/LBHD/RBHD; shoulders LSHO/RSHO; elbows LELB/RELB; wrist centres = midpoint of
   LWRA/LWRB (RWRA/RWRB); knees LKNE/RKNE; ankles LANK/RANK; hip joint centres from the
   pelvis markers (CMU LFWT/RFWT front waist ~ ASIS, LBWT/RBWT back waist ~ PSIS; Plug-in Gait
-  LASI/RASI, LPSI/RPSI) by the regression in :func:`hip_joint_centres`.
+  LASI/RASI, LPSI/RPSI or SACR) by the regression in :func:`hip_joint_centres`.
 - The OpenSim example marker sets (Gait2354 / Gait2392 ``subject01_walk1.trc``: ``R.ASIS``,
   ``L.ASIS``, ``V.Sacral``, thigh and shank clusters, ``R.Heel``, ``R.Acromium``,
   ``R.Elbow``, ``R.Wrist.Med``/``.Lat``, ``Top.Head`` ...), names matched ignoring case and
@@ -76,8 +76,13 @@ CMU_MARKERS: dict[str, tuple[str, ...]] = {
     "r_ankle": ("RANK",),
     "l_ankle": ("LANK",),
 }
-#: Pelvis marker aliases: (left ASIS, right ASIS, left PSIS, right PSIS).
-_PELVIS_SETS = (("LFWT", "RFWT", "LBWT", "RBWT"), ("LASI", "RASI", "LPSI", "RPSI"))
+#: Pelvis marker aliases: (left ASIS, right ASIS, left PSIS, right PSIS); Plug-in Gait's
+#: single sacral marker SACR stands for the midpoint of the two PSIS (as OpenSim's V.Sacral).
+_PELVIS_SETS = (
+    ("LFWT", "RFWT", "LBWT", "RBWT"),
+    ("LASI", "RASI", "LPSI", "RPSI"),
+    ("LASI", "RASI", "SACR", "SACR"),
+)
 
 #: What to tell a user whose marker set is not recognised (the CLI's ``--map`` option).
 MAPPING_HELP = (
@@ -129,23 +134,55 @@ OPENSIM_SEGMENTS: dict[str, tuple[str, ...]] = {
     )
 }
 
-#: BVH joint names tried in order for each canonical joint (cgspeed CMU, Mixamo-style,
-#: Acclaim bone names).  The BVH joint position is the joint centre at the start of the
+#: Bone names per canonical joint, side-neutral: ``@`` is ``Left``/``Right``, ``#`` is
+#: ``l``/``r`` (prefix, ``l_thigh``, ``lThigh``) and ``$`` the side as a suffix
+#: (``thigh_l``, ``thigh.L``).  Upper-arm names come before ``@Shoulder``: in cgspeed,
+#: Mixamo and Xsens rigs that bone is the clavicle, in SMPL and the 3ds Max cgspeed
+#: conversion (131_01) the shoulder joint itself.  Likewise ``@Ankle`` before ``@Foot``
+#: (SMPL's ``left_foot`` is the toe) and ``@Wrist`` before ``@Hand``.
+_BVH_BONES: dict[str, tuple[str, ...]] = {
+    joint: tuple(names.split())
+    for joint, names in (
+        (
+            "shoulder",
+            "@Arm @UpArm @UpperArm #UpperArm #UpArm #Shldr #ShldrBend UpperArm$ "
+            "Upper_Arm$ @Shoulder #Shoulder #humerus",
+        ),
+        (
+            "elbow",
+            "@ForeArm @LowArm @LowerArm @Elbow #ForeArm #ForearmBend #LowerArm #LowArm "
+            "#Elbow LowerArm$ ForeArm$ Elbow$ #radius",
+        ),
+        ("wrist", "@Wrist #wrist Wrist$ @Hand #Hand Hand$"),
+        (
+            "hip",
+            "@UpLeg @UpperLeg @Hip @Thigh #Thigh #ThighBend #UpLeg #UpperLeg #Hip Thigh$ "
+            "UpperLeg$ Hip$ #femur",
+        ),
+        (
+            "knee",
+            "@Leg @LowerLeg @Knee @Shin @Calf #Shin #Calf #Knee #LowerLeg #Leg Calf$ Shin$ "
+            "LowerLeg$ Knee$ #tibia",
+        ),
+        ("ankle", "@Ankle #Ankle Ankle$ @Foot #Foot Foot$"),
+    )
+}
+
+#: BVH joint names tried in order for each canonical joint (cgspeed CMU, Mixamo, Xsens MVN,
+#: SMPL, Daz, 3ds Max Biped, Unreal / Blender side suffixes, Acclaim bone names).  Names
+#: match ignoring case, separators and a namespace or rig prefix (``mixamorig:LeftUpLeg``,
+#: ``mixamorig_LeftUpLeg``, ``Bip01 L Thigh``, ``Character1_LeftUpLeg``): see
+#: ``gaitfit.io._mocap``.  The BVH joint position is the joint centre at the start of the
 #: bone; ``head`` is the midpoint of the Head joint and its end site (the head centre).
 BVH_NAMES: dict[str, tuple[str, ...]] = {
     "head": ("Head", "head"),
-    "r_shoulder": ("RightArm", "RightUpArm", "RightShoulder", "rhumerus"),
-    "l_shoulder": ("LeftArm", "LeftUpArm", "LeftShoulder", "lhumerus"),
-    "r_elbow": ("RightForeArm", "RightLowArm", "RightElbow", "rradius"),
-    "l_elbow": ("LeftForeArm", "LeftLowArm", "LeftElbow", "lradius"),
-    "r_wrist": ("RightWrist", "rwrist", "RightHand"),
-    "l_wrist": ("LeftWrist", "lwrist", "LeftHand"),
-    "r_hip": ("RightUpLeg", "RightHip", "RightThigh", "rfemur"),
-    "l_hip": ("LeftUpLeg", "LeftHip", "LeftThigh", "lfemur"),
-    "r_knee": ("RightLeg", "RightKnee", "RightShin", "rtibia"),
-    "l_knee": ("LeftLeg", "LeftKnee", "LeftShin", "ltibia"),
-    "r_ankle": ("RightFoot", "RightAnkle", "rfoot"),
-    "l_ankle": ("LeftFoot", "LeftAnkle", "lfoot"),
+    **{
+        f"{s}_{joint}": tuple(
+            n.replace("@", side).replace("#", s).replace("$", f"_{s}") for n in names
+        )
+        for s, side in (("r", "Right"), ("l", "Left"))
+        for joint, names in _BVH_BONES.items()
+    },
 }
 
 #: CMU Acclaim bone whose *start* (proximal end) is each joint centre; ``head`` is the
@@ -621,5 +658,5 @@ def map_markers(
         r, l = hip_joint_centres(*(data[:, i] for i in pelvis))
         out[:, JOINTS.index("r_hip")] = r
         out[:, JOINTS.index("l_hip")] = l
-        used["r_hip"] = used["l_hip"] = tuple(labels[i] for i in pelvis)
+        used["r_hip"] = used["l_hip"] = tuple(dict.fromkeys(labels[i] for i in pelvis))
     return out, used, "cmu"
