@@ -123,6 +123,8 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
         theta["axial"] = rng.normal(size=(2, 3)) * 5.0
         theta["axial_arm"] = rng.normal(size=(2, 3)) * 8.0
         theta["seg_asym"] = rng.normal(size=4) * 0.03
+        theta["torso_c"] = rng.normal(size=2) * 3.0
+        theta["axial_h2"] = rng.normal(size=(2, 2)) * 3.0
     else:
         uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
         t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
@@ -141,6 +143,8 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
     if "axial_arm" in th:
         o = sum(int(np.size(th[k])) for k in sorted(th) if k < "axial_arm")
         cols += [o, o + 4]  # right const, left cos f
+        o = sum(int(np.size(th[k])) for k in sorted(th) if k < "axial")
+        cols += [o, o + 4]  # the femur's (about the body's vertical): right const, left cos f
     for i in cols:
         e = jnp.zeros_like(flat).at[i].set(1e-6)
         fd = (F.predict(unravel(flat + e), jd) - F.predict(unravel(flat - e), jd)) / 2e-6
