@@ -39,7 +39,10 @@ _CACHE: dict = {}
 # None today: 35_01 (torsion 1.74 for 1.27), 16_58 (1.51 for 1.29) and 02_01 (hip yaw
 # 0.8 deg low) agree since the yaws are read about the walking direction and the hip
 # line has its constant roll and yaw (torso_c); 131_01's Cm is reported (docs/real_data.md)
-GAP_REPORT: dict = {}
+GAP_REPORT = {
+    "cmu-mocap/131_01.bvh": "torsion withheld on the odd walk: hip yaw 12.7 deg not resolved "
+    "from zero (its stderr exceeds it)"
+}
 GAP_AGREE: dict = {}
 
 
