@@ -90,6 +90,13 @@ def warning_text(d: dg.Diagnostic) -> str:
             "joint centres (e.g. a Kinect skeleton); hip rotations, Cm, shoulder/hip ratio "
             "and torsion ratio withheld (null)"
         )
+    if isinstance(d, dg.Turning):
+        return (
+            f"the walker turns {d.degrees:.0f} deg over the {d.cycles:.1f} fitted gait cycles "
+            "(too little straight walking to leave the turn out): the rotation amplitudes "
+            "are read about the turning walking direction and can be biased; compare the "
+            "direct estimate, or trim the recording to the straight walking"
+        )
     if isinstance(d, dg.UnseenJoint):
         side, _, joint = str(d.joint).partition("_")
         name = {"l": "left ", "r": "right "}.get(side, side + " ") + joint

@@ -24,6 +24,7 @@ __all__ = [
     "HipPitchUnidentified",
     "DegenerateView",
     "UnseenJoint",
+    "Turning",
 ]
 
 
@@ -157,3 +158,14 @@ class DegenerateView(Diagnostic):
 
     view: str
     azimuth: float
+
+
+@dataclass(frozen=True)
+class Turning(Diagnostic):
+    """3D: the fitted walker's facing turns ``degrees`` over the fitted frames
+    (``cycles`` gait cycles), more than :data:`gaitfit.fitting.uncertainty.TURN_WARN_DEG`:
+    a turn the steady window could not leave out (too little straight walking around
+    it).  Nothing is withheld; the yaws are read about the turning walking direction."""
+
+    degrees: float
+    cycles: float

@@ -157,6 +157,11 @@ def first_harmonic(th, part: str, axis: int) -> tuple[float, dict]:
     return A, {("rot_" + part, axis): a / A, ("torso_q", 4 * row + axis): q / A}
 
 
+#: a 3D walker whose fitted facing turns more than this (deg) over the fitted frames is
+#: warned about (:class:`~.diagnostics.Turning`): a 90 deg turn in a short recording
+#: gave torsion 1.9-2.2 for 0.75 with no warning; the CMU walks turn 1-9 deg
+TURN_WARN_DEG = 45.0
+
 #: the most the walking direction may part from the fitted facing (deg) to be used
 PSI_MAX_DEG = 15.0
 
@@ -462,6 +467,11 @@ def assess(
     obs, wv = np.asarray(data.obs)[:T_real], np.asarray(data.w)[:T_real] > 0
     hips = unreliable_hips(obs, wv, float(data.unit)) if dim == 3 else None
     unseen = None if hips else unseen_joint(wv, rho)
+    if dim == 3:
+        turn = math.degrees(float(np.ptp(np.asarray(data.B)[:T_real] @ np.asarray(th["heading"]))))
+        if turn > TURN_WARN_DEG:
+            t_fit = np.asarray(data.t)[:T_real]
+            diags.append(dg.Turning(turn, float(np.ptp(t_fit)) / math.exp(float(th["log_T"]))))
     if unseen:
         diags.append(unseen)
         cm_null = tr_null = shr_null = True

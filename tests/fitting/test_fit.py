@@ -436,6 +436,12 @@ def test_curved_walk(name, turn):
     tr_ = I["torsion_ratio"]
     assert abs(tr_["value"] - float(p.torsion_ratio)) < 3 * tr_["stderr"]
     assert tr_["value"] == pytest.approx(float(p.torsion_ratio), rel=0.1)
+    # a turn of more than 45 deg is named (Turning), with its size; nothing is withheld
+    turning = [d for d in res.diagnostics if isinstance(d, dg.Turning)]
+    if turn > 45:
+        assert len(turning) == 1 and turning[0].degrees == pytest.approx(turn, abs=10)
+    else:
+        assert not turning
 
 
 def _walker_traj(**kw):

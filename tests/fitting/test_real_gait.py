@@ -79,6 +79,7 @@ def test_plain_walks_agree_with_the_direct_estimate(rel):
     res = _res(rel)
     d = res["direct"]
     assert "error" not in d, (rel, d)
+    assert not any("the walker turns" in w for w in res["warnings"]), rel  # 1-9 deg turns
     assert abs(RD.value(res, ("cm",)) - RD.value(d, ("cm",))) < 0.01, rel
     ys = RD.value(res, ("shoulder_rotation_deg", "y"))
     yh = RD.value(res, ("hip_rotation_deg", "y"))
