@@ -83,7 +83,7 @@ def _cmd_render(args) -> int:
         w, h = (int(v) for v in args.size.lower().split("x"))
     except ValueError:
         raise GaitfitError(f"--size must look like 640x480, got {args.size!r}") from None
-    traj = read_input_trajectory(args.traj, mapping=args.map)
+    traj = read_input_trajectory(args.traj, mapping=args.map, asf=getattr(args, "asf", None))
     if traj.dim != 3:
         raise GaitfitError(f"{args.traj}: render needs a 3D trajectory, this one is 2D")
     control = (
@@ -167,10 +167,13 @@ def _cmd_stimuli(args) -> int:
     return 0
 
 
-def read_input_trajectory(path, *, mapping=None):
-    """Read a trajectory file for a command; ``mapping`` (``--map``) applies to markers."""
+def read_input_trajectory(path, *, mapping=None, asf=None):
+    """Read a trajectory file for a command; ``mapping`` (``--map``) applies to markers,
+    ``asf`` (``--asf``) to an .amc file's skeleton."""
     from .. import io
 
+    if asf is not None and Path(path).suffix.lower() == ".amc":
+        return io.read_trajectory(path, asf=asf)
     if mapping is None:
         return io.read_trajectory(path)
     if Path(path).suffix.lower() not in (".c3d", ".trc"):
@@ -267,6 +270,7 @@ def _cmd_report(args) -> int:
         elevation_deg=args.elevation,
         facing=args.facing,
         mapping=args.map,
+        asf=args.asf,
     )
     print(f"wrote {args.out}")
     return 0

@@ -140,6 +140,7 @@ gaitfit render walker.csv --azimuth 0 --elevation 10 --size 640x480 --noise 3 --
         "shrunk to fit the image)",
     )
     _add_map_option(r)
+    _add_asf_option(r)
     # what is drawn
     r.add_argument(
         "--actor",
@@ -208,6 +209,15 @@ gaitfit track walker.avi --out tracks.csv
         required=True,
         metavar="TRACKS.csv",
         help="tracked joints in image coordinates (.csv or .npz)",
+    )
+
+
+def _add_asf_option(p) -> None:
+    p.add_argument(
+        "--asf",
+        default=None,
+        metavar="SKELETON.asf",
+        help="skeleton .asf for an .amc input (default: <subject>.asf beside it)",
     )
 
 
@@ -341,11 +351,7 @@ gaitfit analyze walker.mp4 --azimuth 45 --elevation 0
         help="gait period in seconds (default: estimated from the ankles)",
     )
     a.add_argument("--joints", default=None, help="comma-separated subset of joints to fit")
-    a.add_argument(
-        "--asf",
-        default=None,
-        help="skeleton .asf for an .amc input (default: <subject>.asf beside it)",
-    )
+    _add_asf_option(a)
     _add_view(a, "videos and 2D inputs")
     _add_map_option(a)
 
@@ -417,6 +423,7 @@ gaitfit report data/synthetic/1.10-4.00.csv --out report.html
     rp.add_argument("--out", required=True, help="the HTML page to write")
     _add_view(rp, "a video or 2D input")
     _add_map_option(rp)
+    _add_asf_option(rp)
 
 
 def _add_batch(sub) -> None:
