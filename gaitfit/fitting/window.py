@@ -48,6 +48,8 @@ def drop_spikes(traj, half: int = 3):
         pad = np.pad(p, ((half, half), (0, 0), (0, 0)), constant_values=np.nan)
         med = np.nanmedian(np.stack([pad[k : k + F] for k in range(2 * half + 1)]), axis=0)
         bad = np.linalg.norm(p - med, axis=-1) > SPIKE_HEIGHTS * size
+        # an infinite sample is not a glitch to drop silently: the fit refuses it by name
+        bad &= np.all(np.isfinite(p), -1)
     if not (np.isfinite(size) and size > 0) or not bad.any():
         return traj, 0, 0
     p[bad] = np.nan
