@@ -284,10 +284,11 @@ def _prepare_common(traj, joints, period_s, n_frames_cap=MAX_FRAMES):
             times = times[i0 : i0 + n_frames_cap]
             central, seconds = n_frames_cap, float(times[-1] - times[0])
         diags.append(Thinned(stride, central, seconds))
-    if valid.any(1).sum() < 8:
+    n_seen = int(valid.any(1).sum())
+    if n_seen < 8:
         raise GaitfitError(
-            f"only {int(valid.any(1).sum())} frames have any joint; need at least one gait "
-            "cycle of frames"
+            f"only {n_seen} frame{'s' if n_seen != 1 else ''} {'have' if n_seen != 1 else 'has'} "
+            "any joint; need at least one gait cycle of frames"
         )
     return pos, valid, times, fps, diags
 

@@ -194,6 +194,11 @@ def read_npz(path) -> Trajectory:
         raise GaitfitError(f"{path}: positions must be (frames, joints, dim), got {pos.shape}")
     if np.any(np.isinf(pos)):
         raise GaitfitError(f"{path}: positions contain inf; use NaN for missing values")
+    if times is None and not (np.isfinite(fps) and fps > 0):
+        raise GaitfitError(
+            f"{path}: 'fps' is {fps}; it must be a positive number of frames per second "
+            "(or store a 'times' array)"
+        )
     return Trajectory.from_array(
         pos, fps=fps, times=times, joints=joints, units=units, coords=coords
     ).canonical()

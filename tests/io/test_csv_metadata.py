@@ -69,3 +69,14 @@ def test_2d_tracks_without_a_coords_line_are_image_coordinates(tmp_path):
 def _csv(path, traj) -> str:
     io.write_trajectory(path, traj)
     return path.read_text()
+
+
+@pytest.mark.parametrize("fps", [0.0, float("nan"), -5.0])
+def test_npz_with_a_bad_fps_is_a_clear_error(tmp_path, fps):
+    # an NPZ's fps of 0 or NaN went on to an internal error, as the CSV's "# fps:" had
+    from gaitfit.io import read_trajectory
+
+    p = tmp_path / "w.npz"
+    np.savez(p, positions=np.random.default_rng(0).random((40, 13, 3)), fps=np.array(fps))
+    with pytest.raises(GaitfitError, match="positive number of frames per second"):
+        read_trajectory(p)
