@@ -68,6 +68,7 @@ __all__ = [
     "harmonic_amplitude",
     "hip_points_unreliable",
     "local_heading",
+    "trend_degree",
     "refine_period",
     "walking_up",
 ]
@@ -155,6 +156,11 @@ def _harmonics(t, omega, ks):
     return np.concatenate(
         [np.stack([np.cos(k * omega * t), np.sin(k * omega * t)], -1) for k in ks], -1
     )
+
+
+def trend_degree(n_cycles: float) -> int:
+    """Degree of the polynomial trend in the angle regressions: ``min(3, cycles // 2)``."""
+    return int(min(3, n_cycles // 2))
 
 
 def local_heading(data, times, period_s: float, up) -> tuple[np.ndarray, str | None]:
@@ -520,7 +526,7 @@ def direct_indices(
             f"recording covers {n_cycles:.2f} gait cycles; the direct estimator needs at "
             "least one whole cycle"
         )
-    trend_deg = int(min(3, n_cycles // 2))
+    trend_deg = trend_degree(n_cycles)
     widths = (
         np.linalg.norm(p[:, _RS] - p[:, _LS], axis=-1),
         np.linalg.norm(p[:, _RH] - p[:, _LH], axis=-1),

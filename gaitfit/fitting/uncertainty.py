@@ -22,7 +22,7 @@ import numpy as np
 
 from ..core.rotations import tilt_np
 from ..core.trajectory import JOINT_INDEX as _J
-from ..direct import local_heading, walking_up
+from ..direct import local_heading, trend_degree, walking_up
 from ..errors import GaitfitError
 from ..indices import cutting_torsion_index
 from ..model.walker import body_joints
@@ -169,7 +169,7 @@ PSI_MAX_DEG = 15.0
 def _trend_degree(t, lT) -> int:
     """The direct estimator's trend degree for these frames (``min(3, cycles // 2)``,
     :func:`gaitfit.direct.direct_indices`)."""
-    return int(min(3, (float(np.ptp(t)) / math.exp(float(lT))) // 2))
+    return trend_degree(float(np.ptp(t)) / math.exp(float(lT)))
 
 
 def walking_direction(th, data: FitData, T_real: int):
