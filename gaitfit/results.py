@@ -90,6 +90,12 @@ def warning_text(d: dg.Diagnostic) -> str:
             "joint centres (e.g. a Kinect skeleton); hip rotations, Cm, shoulder/hip ratio "
             "and torsion ratio withheld (null)"
         )
+    if isinstance(d, dg.WeakRatio):
+        return (
+            f"hip yaw {d.hip_yaw:.1f} +- {d.stderr:.1f} deg is not resolved from zero: the "
+            "torsion ratio (shoulder yaw over hip yaw) is reported, but it is weakly "
+            "determined and its stderr is a first-order approximation"
+        )
     if isinstance(d, dg.Turning):
         return (
             f"the walker turns {d.degrees:.0f} deg over the {d.cycles:.1f} fitted gait cycles "

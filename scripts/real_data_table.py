@@ -269,13 +269,14 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
 
 {cmu_text}
 
-- **Yaw**: on the first two natural CMU walks the fitted hips yaw more than the shoulders (02_01:
-  hip ≈ 5.5° vs shoulder ≈ 1.3°, the same ordering as the README's marker measurement of
-  ±7.9° vs ±2.5°; 35_01: 5.3° vs 3.9°).  The torsion ratio is 0.74 ± 0.24 on 35_01 and
-  withheld on 02_01 (its point value, about 0.24, has a stderr of 0.18).  Neither is near
-  the thesis's 4:1 male pattern; both lie between 1:4 and 1:1.  CMU does not label sex,
-  so this says nothing about the thesis's sex split, only that real walkers' torsion
-  ratios sit below 1, against the thesis's synthetic male walker.
+- **Yaw**: over the six plain CMU walks the fitted torsion ratio runs from 0.10 ± 0.13
+  (02_01: hip yaw 6.7°, shoulder 0.7°, the ordering of the README's marker measurement
+  of ±7.9° vs ±2.5°) to 1.38 ± 0.58 (16_58), with the direct estimate beside each within
+  its stderr (table above).  Four of the six lie below 1 (hips yawing more than the
+  shoulders); 35_01 (1.27) and 16_58 (1.38) lie above.  None is near Table 4's male
+  torsion of 4.00; they run from below its 0.25 level (02_01) to just above 1.  CMU does not
+  label sex, so this says nothing about the thesis's sex split, only that real walkers'
+  torsion ratios sit in 0.1-1.4 with hip yaws of 3-7° and shoulder yaws of 1-5°.
 - **Shoulders vs hips in size**: the CMU walkers' shoulder/hip ratio is 1.85-2.03 (Cm
   0.65-0.67).  The "hips" here are hip *joint centres* (Bell, Pedersen & Brand 1990 regression from the
   pelvis markers for the C3D, skeleton joints for the AMC), which are much narrower
@@ -302,11 +303,16 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
   and the residuals' lag-1 autocorrelation exceeds 0.5, or when its stderr exceeds both
   2° and its value.
 - **131_01** (stylised start-walk-stop): only 284 frames (about 2 cycles) are steady
-  walking; the rest are dance-like moves.  The fit leaves 10 cm RMS and resolves no
-  size or torsion index: the data cannot support them.
-- **Residuals**: the model (circles about Cm, Table 3 limbs, sinusoidal rotations) leaves
-  ~14 mm RMS on the CMU C3D (≤ 25 mm asked) with strongly time-correlated residuals: real
-  gait is not the thesis's idealised pattern, and the stderrs are inflated for it.
+  walking; the rest are dance-like moves.  The fit leaves 10 cm RMS; it resolves Cm, but
+  its hip yaw is not resolved from zero, so the torsion ratio comes with a large stderr
+  and a weak-ratio warning (reported, not withheld: `docs/conventions.md`).
+- **Residuals**: the flexible analysis model leaves 10-12 mm RMS on the plain CMU walks
+  (02_01.c3d: 12.4 mm; issue 13 asks <= 8 mm) with strongly time-correlated residuals
+  (lag-1 r ~0.95), and the stderrs are inflated for it.  No periodic model can do much
+  better: every joint coordinate fitted on its own with 12 harmonics and a cubic drift
+  leaves 9.3 mm on 02_01 (7-8 mm on the others) at lag-1 r 0.95-0.98
+  (`python scripts/residual_bound.py`): real gait varies from cycle to cycle, and at
+  120 fps that variation is smooth from frame to frame (`docs/conventions.md`).
 """
 
 KINECT_TEXT = """## The six KinectGait walkers by sex

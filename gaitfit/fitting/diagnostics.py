@@ -25,6 +25,7 @@ __all__ = [
     "DegenerateView",
     "UnseenJoint",
     "Turning",
+    "WeakRatio",
 ]
 
 
@@ -34,7 +35,7 @@ class Diagnostic:
 
 @dataclass(frozen=True)
 class SteadyWindow(Diagnostic):
-    """3D: only frames ``start``..``stop - 1`` of ``n_frames``, the longest stretch of
+    """Only frames ``start``..``stop - 1`` of ``n_frames``, the longest stretch of
     steady walking, were fitted (:func:`gaitfit.fitting.window.steady_window`)."""
 
     start: int
@@ -169,3 +170,15 @@ class Turning(Diagnostic):
 
     degrees: float
     cycles: float
+
+
+@dataclass(frozen=True)
+class WeakRatio(Diagnostic):
+    """3D: the hip yaw (the torsion ratio's denominator) is ``hip_yaw`` +- ``stderr`` deg,
+    not resolved from zero at one stderr.  The ratio is still reported with its first-order
+    stderr (issue 13 item 4: withhold only what the data cannot determine at all); near a
+    zero denominator that stderr is a linearisation and the ratio's distribution is
+    heavy-tailed, so read the value as weakly determined."""
+
+    hip_yaw: float
+    stderr: float

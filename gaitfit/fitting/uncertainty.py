@@ -456,9 +456,17 @@ def assess(
     # zero leaves the ratio undefined; otherwise value +- stderr (issue 13 item 4: a
     # ratio of 0.24 +- 0.18 is information).  In 2D the hip yaw is judged with the view
     # held (conditional stderr): an unknown azimuth scales both yaws alike (their image
-    # motion is ~ yaw * sin(azimuth)), which leaves their ratio determined
+    # motion is ~ yaw * sin(azimuth)), which leaves their ratio determined.  In 3D no view
+    # confounds the yaws: a weak hip yaw (131_01: 12.7 +- 17 deg, its stderr inflated by
+    # lag-1 r = 0.95) leaves the ratio weakly determined, not undetermined, so it is
+    # reported with its stderr and a warning (WeakRatio) instead of withheld
     se_rh_y = se_rh[1] if dim == 3 else _conditional_se(jac[8], cov, th, ("az", "el"))
-    tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6 or se_rh_y > rh_y
+    tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6
+    weak = None
+    if dim != 3:
+        tr_null = tr_null or se_rh_y > rh_y
+    elif not tr_null and se_rh_y > rh_y:
+        weak = dg.WeakRatio(rh_y, float(se_rh_y))  # degrees, like vals
     shr_null = (
         not np.isfinite(se["shoulder_hip_ratio"])
         or se["shoulder_hip_ratio"] > 0.25
@@ -478,6 +486,8 @@ def assess(
     if hips:
         diags.append(hips)
         cm_null = tr_null = shr_null = True
+    if weak is not None and not tr_null:  # not where the hips themselves are withheld
+        diags.append(weak)
     for name, null in (("cm", cm_null), ("torsion_ratio", tr_null)):
         if null:
             diags.append(dg.Unidentified(name, se[name]))

@@ -38,11 +38,9 @@ _CACHE: dict = {}
 # the known gaps (issue 13 acceptance not yet met), strict: they fail loudly once fixed.
 # None today: 35_01 (torsion 1.74 for 1.27), 16_58 (1.51 for 1.29) and 02_01 (hip yaw
 # 0.8 deg low) agree since the yaws are read about the walking direction and the hip
-# line has its constant roll and yaw (torso_c); 131_01's Cm is reported (docs/real_data.md)
-GAP_REPORT = {
-    "cmu-mocap/131_01.bvh": "torsion withheld on the odd walk: hip yaw 12.7 deg not resolved "
-    "from zero (its stderr exceeds it)"
-}
+# line has its constant roll and yaw (torso_c); 131_01's Cm is reported (docs/real_data.md),
+# and its torsion ratio with its stderr and a weak-ratio warning (hip yaw 12.7 +- 17 deg)
+GAP_REPORT: dict = {}
 GAP_AGREE: dict = {}
 
 
@@ -90,3 +88,49 @@ def test_plain_walks_agree_with_the_direct_estimate(rel):
     if min(ds, dh) >= 2.0:
         tr, dtr = RD.value(res, ("torsion_ratio",)), RD.value(d, ("torsion_ratio",))
         assert abs(tr / dtr - 1) < 0.10, (rel, tr, dtr)
+
+
+@pytest.mark.timeout(900)
+def test_odd_walk_reports_a_weak_ratio_with_its_stderr_and_says_so():
+    """131_01 (start-walk-stop, lag-1 r = 0.95): the hip yaw's stderr exceeds it, so the
+    torsion ratio is reported with a finite stderr and the weak-ratio warning, not
+    withheld (docs/conventions.md, "A weak hip yaw in 3D"); the honest stderr must cover
+    the direct estimate within 2 combined stderr (no fit/direct disagreement hidden)."""
+    res = _res("cmu-mocap/131_01.bvh")
+    tr, yh = res["torsion_ratio"], res["hip_rotation_deg"]["y"]
+    assert tr["value"] is not None and tr["stderr"] is not None and tr["stderr"] > 0
+    assert yh["stderr"] > yh["value"] > 0  # the premise: hip yaw not resolved from zero
+    weak = [w for w in res["warnings"] if "is not resolved from zero" in w]
+    assert len(weak) == 1 and f"{yh['value']:.1f} +- {yh['stderr']:.1f} deg" in weak[0]
+    d = res["direct"]["torsion_ratio"]
+    assert abs(tr["value"] - d["value"]) < 2 * (tr["stderr"] ** 2 + d["stderr"] ** 2) ** 0.5
+
+
+def _load_bound():
+    spec = importlib.util.spec_from_file_location(
+        "residual_bound", _SCRIPT.with_name("residual_bound.py")
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.timeout(900)
+def test_02_01_residual_against_the_periodic_bound():
+    """The issue's 8 mm / lag-1 0.6 on 02_01.c3d against what any periodic model can reach
+    (scripts/residual_bound.py, docs/conventions.md): every coordinate free, 12 harmonics
+    and a cubic drift leave 9.3 mm at lag-1 0.98, so the bound is above the target; the
+    articulated fit must stay above that bound (it is a bound) and within 1.4x of it."""
+    import numpy as np
+
+    from gaitfit.io import read_mocap
+
+    tr, _ = read_mocap(EXTERNAL / "cmu-mocap" / "02_01.c3d")
+    res = _res("cmu-mocap/02_01.c3d")
+    period = RD.value(res, ("period_s",))
+    rms_b, lag1_b = _load_bound().periodic_bound(
+        np.asarray(tr.positions, float), np.asarray(tr.times, float), period, 3
+    )
+    assert 8.0 < rms_b < 10.5 and lag1_b > 0.9, (rms_b, lag1_b)
+    rms = res["fit"]["rms_residual"]
+    assert rms_b < rms < 1.4 * rms_b, (rms, rms_b)
