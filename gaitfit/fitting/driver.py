@@ -83,8 +83,9 @@ class Problem(NamedTuple):
     n_frames: int
 
 
-def _window_3d(traj, period_s, up):
-    """The steady window (or ``None``), the trajectory cut to it and the period start."""
+def _window(traj, period_s, up):
+    """The steady window (or ``None``), the trajectory cut to it and the period start
+    (3D, and 2D image tracks: :func:`~.window.steady_window`)."""
     window = steady_window(traj, period_s, up)
     if window is None:
         return None, traj, period_s
@@ -134,18 +135,18 @@ def build_problem(
     n_all, window = traj.n_frames, None
     view = _view_prior(azimuth_deg, elevation_deg) if traj.dim == 2 else None
     traj, n_spikes, f_spikes = drop_spikes(traj)
+    window, traj, period_init = _window(traj, period_s, up)
     if traj.dim == 3:
-        window, traj, period_init = _window_3d(traj, period_s, up)
         theta, data, diags, _ = setup_3d(traj, joints, period_init, up, opts)
-        if window is not None:
-            diags.insert(0, SteadyWindow(window[0], window[1], n_all))
         starts = [theta]
     else:
         hint = azimuth_deg if azimuth_deg is not None else azimuth_hint
-        theta, data, diags, info = setup_2d(traj, joints, period_s, opts, hint)
+        theta, data, diags, info = setup_2d(traj, joints, period_init, opts, hint)
         if elevation_deg is not None:
             theta["el"] = np.array(float(elevation_deg))
         starts = starts_2d(theta, info, azimuth_hint, fixed_azimuth=azimuth_deg)
+    if window is not None:
+        diags.insert(0, SteadyWindow(window[0], window[1], n_all))
     if n_spikes:
         diags.insert(0, Spikes(n_spikes, f_spikes))
     data, _, T_real, _ = pad_data(data, theta)

@@ -56,59 +56,79 @@ def drop_spikes(traj, half: int = 3):
     return traj.with_positions(p), int(bad.sum()), int(bad.any(1).sum())
 
 
+#: the least ankle speed relative to the pelvis (leg lengths per s, averaged over a cycle)
+#: that counts as walking: 3D horizontal, and in an image (2D, any direction; a front view
+#: shows mostly the feet's lift, so the floor is lower there; tracker noise of standing
+#: dots is ~0.05)
+WALK_SPEED = {3: 0.3, 2: 0.15}
+
+
 def steady_window(traj, period_s, up, max_turn_deg=45.0):
-    """Longest run of steady walking in a 3D recording, as ``(start, stop, period)``
+    """Longest run of steady walking in a recording, as ``(start, stop, period)``
     (frames, and the period estimate of the whole recording), or ``None`` to fit every
     frame.
 
     Real recordings hold standing, gait initiation, sharp turns (KinectGait walkers
     reverse on their semicircle) and non-gait moves (CMU 131_01): the periodic model fits
-    none of them.  A frame walks when the ankles' horizontal speed relative to the pelvis,
-    averaged over one cycle, exceeds half its 90th percentile (and 0.3 leg lengths/s); it
-    is steady when the lateral (right-left) line turns less than ``max_turn_deg`` per
-    cycle.  Steady data (every synthetic walker) keep all frames.
+    none of them.  A frame walks when the ankles' speed relative to the pelvis (3D: its
+    horizontal part), averaged over one cycle, exceeds half its 90th percentile (and
+    :data:`WALK_SPEED`); in 3D it is steady when the lateral (right-left) line turns less
+    than ``max_turn_deg`` per cycle.  2D image tracks get the walking test only (one view
+    cannot tell a turn from the line's foreshortening), and there a frame whose speed is
+    unknown (dots hidden) counts as walking.  Steady data (every synthetic
+    walker) keep all frames.
     """
     p = np.asarray(traj.positions, float)
-    T, fps = p.shape[0], float(traj.fps)
+    T, fps, dim = p.shape[0], float(traj.fps), p.shape[-1]
     need = ("r_hip", "l_hip", "r_ankle", "l_ankle")
     if T < 16 or any(not np.all(np.isfinite(p[:, _J[n]]), -1).any() for n in need):
         return None
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            u = up_vector(p, up)
+            u = up_vector(p, up) if dim == 3 else np.zeros(2)  # 2D: nothing projected out
             P0 = float(period_s) if period_s is not None else estimate_period(p, fps)
         except GaitfitError:
             if period_s is None:
                 P0 = 1.1  # typical adult gait cycle: only sets the smoothing length
             else:
                 return None
-        w = max(3, int(round(P0 * fps)))
+        # the smoothing length: one cycle; in an image track at least 1 s, since left/right
+        # swaps of a struggling tracker halve the period estimate (a KinectGait render:
+        # 0.54 s for 1.35)
+        w = max(3, int(round((P0 if dim == 3 else max(P0, 1.0)) * fps)))
         if T < 2 * w:  # too short to hold both walking and anything else
             return None
         pel = 0.5 * (p[:, _J["r_hip"]] + p[:, _J["l_hip"]])
         leg = np.nanmedian(np.linalg.norm(p[:, _J["r_hip"]] - p[:, _J["r_ankle"]], axis=-1))
         if not np.isfinite(leg) or leg <= 0:
             return None
+        # image tracks: the displacement over ~0.1 s, so that the dots' localisation noise
+        # (which a frame-to-frame difference turns into speed) does not pass for walking
+        # in a front view, where the feet move little in the image
+        k = 1 if dim == 3 else max(1, int(round(0.1 * fps)))
         speed = []
         for a in ("r_ankle", "l_ankle"):
             rel = p[:, _J[a]] - pel
             rel = rel - (rel @ u)[:, None] * u
-            v = np.linalg.norm(np.diff(rel, axis=0), axis=-1) * fps / leg
-            speed.append(np.concatenate([v[:1], v]))
+            v = np.linalg.norm(rel[k:] - rel[:-k], axis=-1) * fps / (k * leg)
+            speed.append(np.concatenate([np.full(k, v[0]), v]))
         act = movavg(np.nanmean(np.stack(speed), 0), w)
         if not np.any(np.isfinite(act)):
             return None
-        walking = np.isfinite(act) & (act > max(0.5 * np.nanpercentile(act, 90), 0.3))
-        lat = []
-        for a, b in (("r_shoulder", "l_shoulder"), ("r_hip", "l_hip")):
-            v = p[:, _J[a]] - p[:, _J[b]]
-            v = v - (v @ u)[:, None] * u
-            lat.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
-        lat = np.nanmean(np.stack(lat), 0)
-        lat = np.stack([movavg(lat[:, k], w) for k in range(3)], -1)
+        slow = act <= max(0.5 * np.nanpercentile(act, 90), WALK_SPEED[dim])
+        # 3D: a frame walks when it is seen walking; an image track loses dots to occlusion
+        # (a hidden hip leaves the pelvis unknown), so there only frames seen standing are cut
+        walking = (np.isfinite(act) & ~slow) if dim == 3 else ~(np.isfinite(act) & slow)
         h = max(1, w // 2)
-        if T > h:
+        if T > h and dim == 3:
+            lat = []
+            for a, b in (("r_shoulder", "l_shoulder"), ("r_hip", "l_hip")):
+                v = p[:, _J[a]] - p[:, _J[b]]
+                v = v - (v @ u)[:, None] * u
+                lat.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
+            lat = np.nanmean(np.stack(lat), 0)
+            lat = np.stack([movavg(lat[:, k], w) for k in range(3)], -1)
             a, b = lat[h:], lat[:-h]
             cos = np.sum(a * b, -1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
             rate = np.full(T, np.nan)
