@@ -42,6 +42,8 @@ __all__ = [
     "axial_angles",
     "walker_of",
     "phase_terms",
+    "phase_pairs",
+    "shift_phase",
     "frame_z",
     "dz_dphi",
     "world3",
@@ -176,6 +178,58 @@ def _osc(theta, phi):
         -1,
     )
     return basis @ c.T
+
+
+def phase_pairs(theta):
+    """The phase gauge's Fourier pairs in ``ravel_pytree`` order of ``theta`` (static):
+    ``(ic, js, sigma, k, i_phase)``, or ``None`` for the thesis's model (no ``torso_q``:
+    its Table 2 terms have fixed phases, so there is no gauge).
+
+    In the flexible model every phase-dependent term is a pair ``C cos kw + S sin kw``
+    (torso and axial angles, oscillation, limbs); shifting the phase by ``a / 2 pi``
+    while turning each pair by ``k a`` (:func:`shift_phase`) leaves every joint where
+    it was (:func:`~.uncertainty.covariance`).  ``ic``, ``js``: the flat indices of the
+    parameters that hold ``C`` and ``S`` (up to the sign ``sigma`` of their product)."""
+    if "torso_q" not in theta:
+        return None
+    off, o = {}, 0
+    for k in sorted(theta):
+        off[k] = o
+        o += int(np.size(theta[k]))
+    pairs = []  # (flat C, flat S, sign of the product of their signs, harmonic)
+
+    def leaf(k, shape, ic, js, sg, h):
+        if k in theta:
+            for r in range(shape):
+                pairs.append((off[k] + r * ic[1] + ic[0], off[k] + r * js[1] + js[0], sg, h))
+
+    q, rs, rh = off["torso_q"], off["rot_s"], off["rot_h"]
+    # torso_angles: shoulder roll -a_x sin + q cos, yaw -a_y cos + q sin, pitch q cos +
+    # q sin; hip roll b_x sin + q cos, yaw b_y cos + q sin, pitch q cos + q sin
+    pairs += [(q + 0, rs + 0, -1, 1), (rs + 1, q + 1, -1, 1), (q + 2, q + 3, 1, 1)]
+    pairs += [(q + 4, rh + 0, 1, 1), (rh + 1, q + 5, 1, 1), (q + 6, q + 7, 1, 1)]
+    leaf("torso_h2", 6, (0, 2), (1, 2), 1, 2)
+    for k in ("axial", "axial_arm"):  # const, cos f, sin f
+        leaf(k, 2, (1, 3), (2, 3), 1, 1)
+    leaf("axial_h2", 2, (0, 2), (1, 2), 1, 2)
+    leaf("osc", 3, (0, 4), (1, 4), 1, 1)
+    leaf("osc", 3, (2, 4), (3, 4), 1, 2)
+    kl = int(np.shape(theta["limb"])[-1])
+    for h in range(1, (kl - 1) // 2 + 1):  # limb basis: 1, cos f, sin f, cos 2f, ...
+        leaf("limb", 16, (2 * h - 1, kl), (2 * h, kl), 1, h)
+    ic, js, sg, h = (np.array(v) for v in zip(*pairs, strict=True))
+    return ic, js, sg.astype(float), h.astype(float), off["phase"]
+
+
+def shift_phase(x, a, pairs):
+    """The flat parameters ``x`` moved along the phase gauge (:func:`phase_pairs`): the
+    phase shifted by ``a / 2 pi`` cycles and every pair turned by ``k a`` (rad), so
+    that every joint stays where it was."""
+    ic, js, sg, h, i_ph = pairs
+    c, s = jnp.cos(h * a), jnp.sin(h * a)
+    xc, xs = x[ic], x[js]
+    x = x.at[ic].set(xc * c - sg * xs * s).at[js].set(sg * xc * s + xs * c)
+    return x.at[i_ph].add(a / TWO_PI)
 
 
 def frame_z(theta, data: FitData, dim: int):

@@ -13,11 +13,12 @@ import jax
 import jax.numpy as jnp
 from jax.flatten_util import ravel_pytree
 
-from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
+from . import solver
+from .forward import TWO_PI, dz_dphi, frame_z, phase_pairs, phase_terms, world_of
 from .normal import group_order, reduced_normal_equations
-from .objective import prior_residuals, weighted_residuals
+from .objective import prior_residuals, prior_vectors, weighted_residuals
 from .problem import Z2, Z3, FitData, Prior, ZLayout, joint_selection
-from .solver import lm_init, lm_step
+from .solver import lm_init, lm_step, regauge
 
 __all__ = ["predict_and_jac", "normal_equations_dense", "lm_many"]
 
@@ -166,11 +167,17 @@ def lm_many(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol, l
         jnp.full(n, jnp.inf, x0s.dtype),
     )
 
-    def step_one(s, d, pr):
-        def ne(x):
-            return reduced_normal_equations(unravel(x), d, pr, delta)
+    pairs = phase_pairs(jax.tree.map(lambda a: a[0], theta0))  # static, as lm's
 
-        return lm_step(s, ne, pos, rtol, atol)
+    def step_one(s, d, pr):
+        th1 = unravel(s.x)
+        cm = prior_vectors(th1, pr)
+
+        def ne(x):
+            return reduced_normal_equations(unravel(x), d, pr, delta, cm)
+
+        gauge = None if pairs is None or not solver.GAUGE else (lambda x: regauge(x, pairs, cm))
+        return lm_step(s, ne, pos, rtol, atol, gauge)
 
     def body(c):
         S, idx, d, pr, active, nxt, out_x, out_it, out_ok, out_cost = c

@@ -21,6 +21,7 @@ import numpy as np
 import optimistix as optx
 from jax.flatten_util import ravel_pytree
 
+from .forward import phase_pairs, shift_phase
 from .normal import (
     _identity,
     expand_matrix,
@@ -35,11 +36,13 @@ from .problem import FitData, FitOptions, Prior, joint_selection
 __all__ = [
     "LAMBDA0",
     "STAT_TOL",
+    "GAUGE",
     "RESULTS",
     "LMState",
     "Solution",
     "lm_init",
     "lm_step",
+    "regauge",
     "lm",
     "solve_optimistix",
     "solve",
@@ -66,6 +69,13 @@ LAMBDA0 = 1e-4
 #: identified valleys (path vs sway, phase vs heading) for 10-20 steps of relative
 #: cost decreases 1e-5 .. 1e-8 that moved the indices by < 0.01 stderr.
 STAT_TOL = 1e-2
+
+#: move every trial point along the phase gauge to the priors' least (:func:`regauge`;
+#: read when :func:`lm` is traced).  Off: with it, the torso-only batch takes 24 % fewer
+#: LM steps and ends nearer the optimum (``benchmarks/README.md``, branch ``perf``), but
+#: the CMU population leaves move by up to 0.07 deg (``tests/fitting/test_population.py``
+#: holds them to 0.05): ``population.json`` is to be refitted with it first
+GAUGE = False
 
 
 class LMState(NamedTuple):
@@ -134,10 +144,48 @@ def lm_init(x0, n_res: int, n_live: int) -> LMState:
     )
 
 
-def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
+def regauge(x, pairs, cm):
+    """``x`` moved along the phase gauge (:func:`~.forward.shift_phase`) to where the
+    priors (``cm``: :func:`~.objective.prior_vectors`) are least: the data residuals
+    do not change, the cost can only fall.  Two guarded Newton steps on the angle ``a``
+    (the priors' cost on the turned pairs, its derivatives in closed form).
+
+    Only the priors pin the gauge, and they are weak: a Gauss-Newton step, linear in
+    the parameters, cannot follow the gauge's circles, so the LM crept along it at a
+    linear rate of ~0.98 per step (torso-only batch trials: 18 steps median, up to
+    187; ``benchmarks/README.md``)."""
+    ic, js, sg, h, _ = pairs
+    c, m = cm
+    xc, xs, uc, us = x[ic], x[js], c[ic] ** 2, c[js] ** 2
+    mc, ms = m[ic], m[js]
+
+    def terms(a):  # P(a) - P(0)'s constant part, P'(a), P''(a)
+        co, si = jnp.cos(h * a), jnp.sin(h * a)
+        yc, ys = xc * co - sg * xs * si, sg * xc * si + xs * co
+        dc, ds = -h * sg * ys, h * sg * yc  # d/da of yc, ys; second: -h^2 yc, -h^2 ys
+        ec, es = yc - mc, ys - ms
+        p = jnp.sum(uc * ec**2 + us * es**2)
+        d1 = 2.0 * jnp.sum(uc * ec * dc + us * es * ds)
+        d2 = 2.0 * jnp.sum(uc * (dc**2 - h * h * ec * yc) + us * (ds**2 - h * h * es * ys))
+        return p, d1, d2
+
+    a = jnp.zeros((), x.dtype)
+    p, d1, d2 = terms(a)
+    for _ in range(2):
+        a_new = a - d1 / jnp.where(d2 > 0, d2, 1.0)
+        p_new, d1_new, d2_new = terms(a_new)
+        ok = (d2 > 0) & jnp.isfinite(p_new) & (p_new < p)
+        a, p, d1, d2 = (
+            jnp.where(ok, u, v) for u, v in ((a_new, a), (p_new, p), (d1_new, d1), (d2_new, d2))
+        )
+    return shift_phase(x, a, pairs)
+
+
+def lm_step(s: LMState, ne, pos, rtol, atol, gauge=None) -> LMState:
     """One Levenberg-Marquardt iteration (Nielsen's damping update) on the state ``s``;
     ``ne(x)`` returns :func:`~.normal.reduced_normal_equations` at the flat point ``x``
-    and ``pos`` (static) is :func:`~.normal.group_order`'s.
+    and ``pos`` (static) is :func:`~.normal.group_order`'s.  ``gauge`` (optional):
+    applied to every trial point (:func:`regauge`).
 
     The damped system ``(H + lam diag(H)) step = -g`` is block diagonal (the live
     block, then the dead parameters' diagonal): a Cholesky solve of the live block and
@@ -162,6 +210,8 @@ def lm_step(s: LMState, ne, pos, rtol, atol) -> LMState:
     step_g = jnp.where(jnp.all(jnp.isfinite(step_g)), step_g, jnp.zeros_like(step_g))
     step = step_g if _identity(pos) else step_g[pos]  # ravel order
     x_new = s.x + step
+    if gauge is not None:
+        x_new = gauge(x_new)
     r_new, cost_new, g_new, Hd_new, hp_new = ne(x_new)
     sl, sd = step_g[:nl], step_g[nl:]
     sHs = sl @ (H @ sl) + sd @ (h_dead * sd)  # step^T H step
@@ -220,15 +270,21 @@ def lm(theta0, data: FitData, prior: Prior, delta, max_steps, rtol, atol) -> Sol
     pos, n_live = group_order(theta0, data)  # static
     cm = prior_vectors(theta0, prior)  # loop invariant
 
+    pairs = phase_pairs(theta0)  # static; None: no phase gauge
+
     def ne(x):
         return reduced_normal_equations(unravel(x), data, prior, delta, cm)
+
+    def gauge(x):
+        return regauge(x, pairs, cm)
 
     def cond(s):
         return (s.step < max_steps) & (~s.done)
 
     n_res = data.obs.shape[0] * len(joint_selection(data)[0]) * data.obs.shape[2]
     s0 = lm_init(x0, n_res, n_live)
-    s = jax.lax.while_loop(cond, lambda s: lm_step(s, ne, pos, rtol, atol), s0)
+    g = None if pairs is None or not GAUGE else gauge
+    s = jax.lax.while_loop(cond, lambda s: lm_step(s, ne, pos, rtol, atol, g), s0)
     r = expand_residuals(s.r, data)
     H_data = expand_matrix(s.H_data, pos)
     return Solution(unravel(s.x), s.step - 1, result_of(s.done), r, H_data)

@@ -16,6 +16,7 @@ from gaitfit import GaitfitError, Trajectory
 from gaitfit.core.params import WalkerParams
 from gaitfit.core.rotations import tilt, torso_rotation
 from gaitfit.fitting import diagnostics as dg
+from gaitfit.fitting import forward, objective, solver
 from gaitfit.fitting import reference as ref
 from gaitfit.model.camera import Camera, project
 from gaitfit.model.kinematics import NZ_LOCAL, live_columns, local_joints_and_jacobian
@@ -149,6 +150,42 @@ def test_fit_jacobian_matches_autodiff_and_finite_differences(dim):
         e = jnp.zeros_like(flat).at[i].set(1e-6)
         fd = (F.predict(unravel(flat + e), jd) - F.predict(unravel(flat - e), jd)) / 2e-6
         np.testing.assert_allclose(J[..., i], fd, atol=1e-6 * scale)
+
+
+@pytest.mark.parametrize("dim", [3, 2])
+def test_phase_gauge_moves_no_joint(dim):
+    # forward.shift_phase (the phase shifted, every Fourier pair of the flexible model
+    # turned back: 3 limb harmonics, torso, axial, oscillation) leaves every joint where
+    # it was; solver.regauge moves along it to lower priors only
+    tr = synthesize(pattern("1.10-4.00"), fps=30, cycles=1.2)
+    if dim == 3:
+        theta, data, *_ = F.setup_3d(tr, None, 35 / 30, 1, F.FitOptions())
+    else:
+        uv = np.asarray(project(Camera(azimuth_deg=30.0), jnp.asarray(tr.positions)))
+        t2 = Trajectory(positions=uv, times=tr.times, coords="image", units="px")
+        theta, data, *_ = F.setup_2d(t2, None, 35 / 30, F.FitOptions())
+    rng = np.random.default_rng(2)
+    theta = forward.with_flex(theta, dim)
+    for k in forward.FLEX_KEYS + ("osc", "limb", "rot_s", "rot_h"):
+        if k in theta:
+            theta[k] = np.asarray(theta[k]) + rng.normal(size=np.shape(theta[k]))
+    jd, th = F.to_jnp(data), F.to_jnp(theta)
+    flat, unravel = ravel_pytree(th)
+    pairs = forward.phase_pairs(th)
+    y0 = F.predict(th, jd)
+    scale = float(jnp.abs(y0).max())
+    for a in (0.4, -2.0):
+        y = F.predict(unravel(forward.shift_phase(flat, a, pairs)), jd)
+        np.testing.assert_allclose(y, y0, rtol=0, atol=1e-12 * scale)
+    prior = F.make_prior(theta, 0.05, 1000)
+    cm = objective.prior_vectors(th, prior)
+    xg = solver.regauge(flat, pairs, cm)
+    assert abs(float(xg[pairs[4]] - flat[pairs[4]])) > 1e-4  # it moved
+    np.testing.assert_allclose(F.predict(unravel(xg), jd), y0, rtol=0, atol=1e-12 * scale)
+    pr0 = objective.prior_residuals(th, prior)
+    pr1 = objective.prior_residuals(unravel(xg), prior)
+    assert float(pr1 @ pr1) < float(pr0 @ pr0)
+    assert forward.phase_pairs({k: v for k, v in th.items() if k != "torso_q"}) is None
 
 
 @pytest.mark.parametrize("dim", [3, 2])
