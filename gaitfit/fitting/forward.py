@@ -21,6 +21,8 @@ their analytic ``d joints / d z``.
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -42,6 +44,7 @@ __all__ = [
     "axial_angles",
     "walker_of",
     "phase_terms",
+    "fourier_basis",
     "phase_pairs",
     "shift_phase",
     "frame_z",
@@ -232,49 +235,131 @@ def shift_phase(x, a, pairs):
     return x.at[i_ph].add(a / TWO_PI)
 
 
-def frame_z(theta, data: FitData, dim: int):
-    """(T, nz) per-frame quantities from the parameter PyTree (cheap, vectorised)."""
-    t = data.t
-    n = t.shape[0]
+def fourier_basis(theta, t):
+    """The gait phase ``phi`` (T,) and its Fourier basis ``F`` (T, 1 + 2 K): 1, cos w,
+    sin w, ..., cos Kw, sin Kw (``w = 2 pi phi``; ``K`` the limbs' harmonics, at least
+    the torso's 2), computed once per evaluation and shared by :func:`frame_z`,
+    :func:`dz_dphi` and :func:`~.normal.param_groups`."""
     phi = theta["phase"] + t / jnp.exp(theta["log_T"])
-    torso = jnp.deg2rad(torso_angles(theta, phi))
-    c = theta["limb"]
-    k_max = (c.shape[-1] - 1) // 2
-    ks = jnp.arange(1, k_max + 1)
+    ks = np.arange(1, _n_harm(theta) + 1)
     ang = TWO_PI * phi[:, None] * ks[None, :]
-    basis = jnp.concatenate(
-        [jnp.ones((n, 1)), jnp.stack([jnp.cos(ang), jnp.sin(ang)], -1).reshape(n, -1)], -1
-    )
-    limb = jnp.deg2rad(basis @ c.reshape(16, -1).T)  # (T, 16) in (segment, axis) order
+    n = t.shape[0]
+    F = jnp.stack([jnp.cos(ang), jnp.sin(ang)], -1).reshape(n, -1)
+    return phi, jnp.concatenate([jnp.ones((n, 1), F.dtype), F], -1)
 
-    def rep(x):
-        x = jnp.atleast_1d(x)
-        return jnp.broadcast_to(x, (n, x.shape[0]))
 
-    # in ZLayout order: SHOULDER, HIP, LIMB, S, H, SEG, HEAD, AXIAL + AXIAL_ARM, ASYM, OSC,
-    # SCALE, placement
-    cols = [
-        torso,
-        limb,
-        rep(jnp.exp(theta["log_s"])),
-        rep(jnp.exp(theta["log_h"])),
-        rep(jnp.exp(theta["log_seg"])),
-        rep(theta["head"]),
-        jnp.deg2rad(axial_angles(theta, phi)),
-        rep(theta["seg_asym"]) if "seg_asym" in theta else jnp.zeros((n, 4)),
-        _osc(theta, phi),
-        rep(jnp.exp(theta["log_L"])),
-    ]
-    if dim == 3:  # HEADING, TILT, PATH
-        cols += [(data.B @ theta["heading"])[:, None], rep(theta["tilt"])]
-        cols += [data.B @ theta["path"]]
-    else:  # AZIMUTH, ELEVATION, PATH
-        cols += [rep(theta["az"]), rep(theta["el"]), data.B @ theta["path"]]
-    return jnp.concatenate(cols, -1)
+def _n_harm(theta) -> int:
+    return max(2, (int(np.shape(theta["limb"])[-1]) - 1) // 2)
+
+
+@functools.cache
+def _z_gather(keys, shapes, dim, n_b):
+    """Static ``(idx, scale, logs)`` of :func:`_z_coefficients` for a parameter
+    structure (``keys`` sorted, their ``shapes``): ``C = v[idx] * scale`` with ``v`` the
+    flat parameters, then the exponentials of the ``logs`` entries, then a zero."""
+    lay = Z3 if dim == 3 else Z2
+    size = dict(zip(keys, (int(np.prod(sh, dtype=int)) for sh in shapes), strict=True))
+    shape = dict(zip(keys, shapes, strict=True))
+    off, o = {}, 0
+    for k in keys:
+        off[k] = o
+        o += size[k]
+    K = max(2, (int(shape["limb"][-1]) - 1) // 2)
+    nf = 1 + 2 * K
+    ONE, C1, S1, C2, S2 = 0, 1, 2, 3, 4
+    idx = np.full((nf + n_b, lay.SIZE), -1)
+    scale = np.zeros((nf + n_b, lay.SIZE))
+    logs = []
+
+    def put(row, col, key, i, sc=1.0):
+        if key in off:
+            idx[row, col], scale[row, col] = off[key] + i, sc
+
+    def put_exp(col, key, i):
+        logs.append(off[key] + i)
+        idx[ONE, col], scale[ONE, col] = o + len(logs) - 1, 1.0
+
+    d = _D2R
+    sh, hp = Z.SHOULDER.start, Z.HIP.start
+    # torso_angles: shoulder (-a_x sin, -a_y cos, a_z), hip (b_x sin, b_y cos, b_z), the
+    # quadrature terms (torso_q), the second harmonic (torso_h2), the hip's torso_c
+    for base, key, row in ((sh, "rot_s", 0), (hp, "rot_h", 1)):
+        sg = -1.0 if key == "rot_s" else 1.0
+        put(S1, base, key, 0, sg * d)
+        put(C1, base + 1, key, 1, sg * d)
+        put(ONE, base + 2, key, 2, d)
+        for k, (col, r) in enumerate(((0, C1), (1, S1), (2, C1), (2, S1))):
+            put(r, base + col, "torso_q", 4 * row + k, d)
+        for a in range(3):
+            put(C2, base + a, "torso_h2", 2 * (3 * row + a), d)
+            put(S2, base + a, "torso_h2", 2 * (3 * row + a) + 1, d)
+    put(ONE, hp, "torso_c", 0, d)
+    put(ONE, hp + 1, "torso_c", 1, d)
+    kl = int(shape["limb"][-1])  # limb (16, kl): 1, cos f, sin f, ... = F's first kl
+    for j in range(16):
+        for r in range(kl):
+            put(r, Z.LIMB.start + j, "limb", kl * j + r, d)
+    put_exp(Z.S, "log_s", 0)
+    put_exp(Z.H, "log_h", 0)
+    for i in range(4):
+        put_exp(Z.SEG.start + i, "log_seg", i)
+    put(ONE, Z.HEAD.start, "head", 0)
+    put(ONE, Z.HEAD.start + 1, "head", 1)
+    for key, z0 in (("axial", Z.AXIAL.start), ("axial_arm", Z.AXIAL_ARM.start)):
+        for i in range(2):
+            for r, k in ((ONE, 0), (C1, 1), (S1, 2)):
+                put(r, z0 + i, key, 3 * i + k, d)
+    for i in range(2):
+        put(C2, Z.AXIAL.start + i, "axial_h2", 2 * i, d)
+        put(S2, Z.AXIAL.start + i, "axial_h2", 2 * i + 1, d)
+    for i in range(4):
+        put(ONE, Z.ASYM.start + i, "seg_asym", i)
+    for a in range(3):  # osc (3, 4): cos f, sin f, cos 2f, sin 2f (torso units)
+        for k, r in enumerate((C1, S1, C2, S2)):
+            put(r, Z.OSC.start + a, "osc", 4 * a + k)
+    put_exp(Z.SCALE, "log_L", 0)
+    if dim == 3:
+        put(ONE, Z3.TILT.start, "tilt", 0)
+        put(ONE, Z3.TILT.start + 1, "tilt", 1)
+        for k in range(n_b):
+            put(nf + k, Z3.HEADING, "heading", k)
+    else:
+        put(ONE, Z2.AZIMUTH, "az", 0)
+        put(ONE, Z2.ELEVATION, "el", 0)
+    for k in range(n_b):
+        for c in range(dim):
+            put(nf + k, lay.PATH.start + c, "path", k * dim + c)
+    zero = o + len(logs)
+    idx[idx < 0] = zero
+    return idx, scale, np.asarray(logs, dtype=int)
+
+
+def _z_coefficients(theta, dim: int, n_b: int):
+    """``C`` (1 + 2 K + n_b, nz): ``z = [F, B] @ C`` (:func:`fourier_basis`'s ``F``, the
+    B-spline basis ``B``): every z component is a Fourier series in the phase (the
+    torso, limb and axial angles, the oscillation; constants on ``F``'s 1) or a spline
+    in time (path, heading).  One gather from the flat parameters (fewer, larger
+    kernels than a column at a time: ``benchmarks/README.md``)."""
+    keys = tuple(sorted(theta))
+    shapes = tuple(tuple(np.shape(theta[k])) for k in keys)
+    idx, scale, logs = _z_gather(keys, shapes, dim, n_b)
+    flat = jnp.concatenate([jnp.reshape(theta[k], -1) for k in keys])
+    v = jnp.concatenate([flat, jnp.exp(flat[logs]), jnp.zeros(1, flat.dtype)])
+    return v[idx] * scale
+
+
+def frame_z(theta, data: FitData, dim: int):
+    """(T, nz) per-frame quantities from the parameter PyTree: one product of the
+    phase's Fourier basis and the B-spline basis with the coefficients
+    (:func:`_z_coefficients`)."""
+    _, F = fourier_basis(theta, data.t)
+    C = _z_coefficients(theta, dim, data.B.shape[1])
+    return jnp.concatenate([F, data.B], -1) @ C
 
 
 def phase_terms(theta, t):
-    """Gait phase and the phase-dependent bases used by :func:`frame_z`:
+    """Gait phase and the phase-dependent bases, one by one (the reference paths;
+    :func:`frame_z` and :func:`dz_dphi` use :func:`fourier_basis`):
     ``(phi, limb basis, its d/dphi, osc basis b4, its d/dphi)``."""
     phi = theta["phase"] + t / jnp.exp(theta["log_T"])
     k_max = (theta["limb"].shape[-1] - 1) // 2
@@ -298,44 +383,19 @@ def phase_terms(theta, t):
 
 
 def dz_dphi(theta, data: FitData, nz: int, cols=None):
-    """``d z / d phi`` (T, nz): torso angles, limb angles and the oscillation (the other
-    components do not move with the phase: zero).  ``cols`` (static, default all): only
-    those z columns, (T, len(cols)).
-
-    Built by concatenation of the nonzero blocks and zeros: a scatter into zeros
-    (``.at[].set``) became one select kernel over all (T, nz) elements."""
-    t = data.t
-    n = t.shape[0]
-    phi, _, dbasis, _, db4 = phase_terms(theta, t)
-    # torso_angles is elementwise in phi: one JVP with unit tangent is d/dphi per frame
-    _, d_torso = jax.jvp(lambda p: torso_angles(theta, p), (phi,), (jnp.ones_like(phi),))
-    _, d_ax = jax.jvp(lambda p: axial_angles(theta, p), (phi,), (jnp.ones_like(phi),))
-    blocks = [
-        (0, _D2R * d_torso),  # SHOULDER, HIP
-        (Z.LIMB.start, _D2R * (dbasis @ theta["limb"].reshape(16, -1).T)),
-        (_Z_AX.start, _D2R * d_ax),
-        (Z.OSC.start, db4 @ theta["osc"].T),
-    ]
-    src = np.full(nz, -1)  # z column -> column of the stacked nonzero blocks, or -1
-    o = 0
-    for z0, b in blocks:
-        src[z0 : z0 + b.shape[1]] = o + np.arange(b.shape[1])
-        o += b.shape[1]
-    stacked = jnp.concatenate([b for _, b in blocks], -1)
-    ks = src if cols is None else src[np.asarray(cols)]
-    out, i = [], 0
-    while i < ks.size:  # runs of consecutive block columns, or of zeros
-        j = i + 1
-        if ks[i] < 0:
-            while j < ks.size and ks[j] < 0:
-                j += 1
-            out.append(jnp.zeros((n, j - i)))
-        else:
-            while j < ks.size and ks[j] == ks[j - 1] + 1:
-                j += 1
-            out.append(stacked[:, ks[i] : ks[i] + j - i])
-        i = j
-    return jnp.concatenate(out, -1) if len(out) > 1 else out[0]
+    """``d z / d phi`` (T, nz): the derivative of :func:`frame_z`'s Fourier part (the
+    torso, limb and axial angles and the oscillation move with the phase; the rest:
+    zero).  ``cols`` (static, default all): only those z columns, (T, len(cols))."""
+    phi, F = fourier_basis(theta, data.t)
+    n, nf = F.shape
+    C = _z_coefficients(theta, data.dim, data.B.shape[1])[:nf]
+    if cols is not None:
+        C = C[:, np.asarray(cols)]
+    K = (nf - 1) // 2
+    k = TWO_PI * np.arange(1, K + 1)
+    cs, sn = F[:, 1::2], F[:, 2::2]  # d/dphi: cos kw -> -2 pi k sin kw, sin -> 2 pi k cos
+    dF = jnp.stack([-k * sn, k * cs], -1).reshape(n, -1)
+    return dF @ C[1:]
 
 
 def world3(z, R_align, joints=ALL_JOINTS, cols=None):

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..model.kinematics import ALL_JOINTS
-from .forward import TWO_PI, dz_dphi, frame_z, phase_terms, world_of
+from .forward import dz_dphi, fourier_basis, frame_z, world_of
 from .objective import prior_terms, weighted_residuals
 from .problem import Z3, FitData, Prior, ZLayout, joint_selection, z_layout
 
@@ -65,12 +65,10 @@ def param_groups(theta, data: FitData, zlive=None):
     lay = z_layout(dim)
     nz = lay.SIZE
     t = data.t
-    n = t.shape[0]
-    phi, basis, _, _, _ = phase_terms(theta, t)
-    sn, cs = jnp.sin(TWO_PI * phi), jnp.cos(TWO_PI * phi)
+    _, FB = fourier_basis(theta, t)  # 1, cos f, sin f, cos 2f, sin 2f, ... (shared)
     B = data.B
-    nb, kl = B.shape[1], basis.shape[1]
-    one = jnp.ones(n)
+    nb, kl = B.shape[1], int(np.shape(theta["limb"])[-1])
+    basis = FB[:, :kl]
     sizes = {k: int(np.size(theta[k])) for k in theta}
     offset, o = {}, 0
     for k in sorted(theta):
@@ -126,10 +124,7 @@ def param_groups(theta, data: FitData, zlive=None):
     # the flexible model's Fourier terms (forward.FLEX_KEYS, deg -> rad) join the scalars'
     # group: as groups of their own (one per basis) they tripled the pairs of groups, and
     # a torso-only batch fit's time per LM step with them (benchmarks/README.md)
-    F = [one, cs, sn]
     if "torso_q" in theta:  # (2, 4): rows shoulder, hip; roll cos, yaw sin, pitch cos, sin
-        w2 = 2 * TWO_PI * phi
-        F += [jnp.cos(w2), jnp.sin(w2)]
         for i, base in enumerate((sh, hp)):
             zs_q = (base, base + 1, base + 2, base + 2)
             for k, (zq, fq) in enumerate(zip(zs_q, (COS, SIN, COS, SIN), strict=True)):
@@ -159,14 +154,12 @@ def param_groups(theta, data: FitData, zlive=None):
     # the oscillation (3, 4: cos f, sin f, cos 2f, sin 2f) and the phase and log_T (on
     # phi: 1 and -t/T) join the factored group too: as groups of their own they were 7
     # more block GEMMs and gathers per evaluation
-    if len(F) == COS2:  # F[COS2], F[SIN2]: cos 2f, sin 2f (the flexible torso adds them)
-        F += [jnp.cos(2 * TWO_PI * phi), jnp.sin(2 * TWO_PI * phi)]
-    F.append(-t / jnp.exp(theta["log_T"]))
+    F = [FB[:, :5], (-t / jnp.exp(theta["log_T"]))[:, None]]  # 1 .. sin 2f, -t/T
     for a in range(3):
         for k, f in enumerate((COS, SIN, COS2, SIN2)):
             sc.append(("osc", 4 * a + k, Z.OSC.start + a, 1.0, f))
-    sc += [("phase", 0, nz, 1.0, ONE), ("log_T", 0, nz, 1.0, len(F) - 1)]
-    F = jnp.stack(F, -1)
+    sc += [("phase", 0, nz, 1.0, ONE), ("log_T", 0, nz, 1.0, SIN2 + 1)]
+    F = jnp.concatenate(F, -1)
     live = [p for p in sc if int(p[2]) in at]
     dead.extend(offset[k] + i for k, i, zi, _, _ in sc if int(zi) not in at)
     if live:
