@@ -12,9 +12,14 @@ import pytest
 EXTERNAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "external"
 _SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "real_data_table.py"
 
-pytestmark = pytest.mark.skipif(
-    not (EXTERNAL / "cmu-mocap" / "02_01.c3d").exists(), reason="external data not present"
-)
+pytestmark = [
+    pytest.mark.skipif(
+        not (EXTERNAL / "cmu-mocap" / "02_01.c3d").exists(), reason="external data not present"
+    ),
+    # the first test's setup fits all 13 files (module fixture): a per-test limit, not a
+    # speed claim, with room for a parallel worker beside it on 2 cores
+    pytest.mark.timeout(2400),
+]
 
 
 def _load_script():
