@@ -132,11 +132,19 @@ def _smooth_periodic_interpolant(values, phases, k_max: int = N_HARMONICS) -> np
     spline.  This is our reading of "interpolated smoothly" (the thesis's SoftImage
     spline interpolation is not specified).
     """
+    # The constant term is free.  Solved as the minimum-norm solution of the keys with the
+    # mean removed, in the scaled harmonics d = k^2 (a_k, b_k) (SVD, numpy's lstsq): the
+    # earlier ``W^-1 B^T (B W^-1 B^T)^-1 y`` with a 1e-9 weight on the constant had a
+    # condition number of 1.6e10, so the coefficients moved by ~1e-8 between OpenBLAS
+    # builds and CPUs (the bundled walkers then differed from a regeneration by 1e-4 mm)
     B = _trig_design(np.asarray(phases, float), k_max)
-    w = np.array([1e-9] + [float(k) ** 4 for k in range(1, k_max + 1) for _ in range(2)])
-    Winv = np.diag(1.0 / w)
     y = np.asarray(values, float)
-    return Winv @ B.T @ np.linalg.solve(B @ Winv @ B.T, y)
+    scale = np.array([1.0 / float(k) ** 2 for k in range(1, k_max + 1) for _ in range(2)])
+    A = B[:, 1:] * scale
+    Ac, yc = A - A.mean(axis=0), y - y.mean()
+    d = np.linalg.lstsq(Ac, yc, rcond=None)[0]
+    c1 = scale * d
+    return np.concatenate([[float(np.mean(y - B[:, 1:] @ c1))], c1])
 
 
 def table3_limb_coeffs(k_max: int = N_HARMONICS) -> np.ndarray:

@@ -119,6 +119,33 @@ def test_table3_keyframes_interpolated_exactly():
     assert np.allclose(table3_limb_coeffs(), c)
 
 
+def test_table3_interpolant_is_the_least_rough_and_well_conditioned():
+    """The smooth interpolant against an independent solution of the same problem (scipy:
+    the keys' null space, then least squares of the k^2-weighted harmonics), to 1e-12;
+    and stable: keys moved by 1e-13 deg move no coefficient by more than 1e-10 deg (the
+    old normal-equation form had a condition number of 1.6e10 and a constant term good to
+    only ~1e-5 deg, which made the bundled walkers differ between machines)."""
+    from scipy.linalg import lstsq, null_space
+
+    from gaitfit.core import params as P
+
+    ph = np.asarray(P._key_phases(), float)
+    B = P._trig_design(ph, P.N_HARMONICS)
+    w = np.array([0.0] + [float(k) ** 2 for k in range(1, P.N_HARMONICS + 1) for _ in range(2)])
+    N = null_space(B)
+    rng = np.random.default_rng(0)
+    for seg in LIMB_SEGMENTS:
+        for a in range(2):
+            y = np.asarray(TABLE3[seg][a], float)
+            c = P._smooth_periodic_interpolant(y, ph)
+            np.testing.assert_allclose(B @ c, y, atol=1e-12)
+            cp = lstsq(B, y)[0]
+            z = lstsq(w[:, None] * N, -(w * cp))[0]
+            np.testing.assert_allclose(c, cp + N @ z, atol=1e-12, rtol=0)
+            c2 = P._smooth_periodic_interpolant(y + rng.normal(scale=1e-13, size=y.shape), ph)
+            assert np.max(np.abs(c2 - c)) < 1e-10
+
+
 def test_body_lowest_at_double_support_and_segments_rigid():
     p = pattern("1.04-1.00")
     tr = synthesize(p, fps=120, cycles=1)
