@@ -54,15 +54,15 @@ class Labelling(NamedTuple):
 
 
 def _masked_median(v, w):
-    """Median over axis -2 of ``v (..., n, 2)`` where ``w (..., n)``; 0 where none."""
-    vs = np.sort(np.where(w[..., None], v, np.nan), axis=-2)  # NaN sort last
-    k = w.sum(axis=-1)
-    lo = np.maximum((k - 1) // 2, 0)[..., None, None]
-    hi = np.maximum(k // 2, 0)[..., None, None]
-    lo = np.broadcast_to(lo, vs.shape[:-2] + (1, 2))
-    hi = np.broadcast_to(hi, vs.shape[:-2] + (1, 2))
-    med = 0.5 * (np.take_along_axis(vs, lo, -2) + np.take_along_axis(vs, hi, -2))[..., 0, :]
-    return np.where((k > 0)[..., None], med, 0.0)
+    """Median over the last axis of ``v (..., n)`` where ``w`` (broadcast to ``v``); 0
+    where none.  The masked values sort last (+inf); the median's two middle order
+    statistics are gathered by flat index (a contiguous sort, no ``take_along_axis``)."""
+    vs = np.sort(np.where(w, v, np.inf), axis=-1)
+    k = np.broadcast_to(w, vs.shape).sum(axis=-1)
+    base = np.arange(k.size) * vs.shape[-1]
+    fv, kf = vs.reshape(-1), k.reshape(-1)
+    med = 0.5 * (fv[base + np.maximum((kf - 1) // 2, 0)] + fv[base + np.maximum(kf // 2, 0)])
+    return np.where(k > 0, med.reshape(k.shape), 0.0)
 
 
 #: Where :func:`_pad` puts padding (torso units or px): farther than any cap from a dot.
@@ -83,6 +83,11 @@ def _pad(dets, frames, keep=None):
     return D, M
 
 
+#: Frames per block of :func:`_align`: about this many detection-joint distances at a
+#: time (~400 KiB per float64 array), so that the working arrays stay in cache
+_ALIGN_BLOCK = 50_000
+
+
 def _align(D, M, T, cap):
     """Chamfer cost of detections against templates, batched over frames.
 
@@ -91,26 +96,56 @@ def _align(D, M, T, cap):
     is translated (median alignment, then three robust refinements: the median residual
     of the detections within ``cap`` of their nearest joint).  Returns cost ``(F, P)``
     (mean capped distance of the dots to their nearest joint plus that of the joints to
-    their nearest dot) and translation ``(F, P, 2)``.
+    their nearest dot) and translation ``(F, P, 2)``.  Frames are independent: they are
+    aligned in blocks (:data:`_ALIGN_BLOCK`), which gives the same numbers.
     """
+    F = D.shape[0]
+    step = max(1, _ALIGN_BLOCK // max(T.shape[1] * D.shape[1] * 13, 1))
+    if F <= step:
+        return _align_block(D, M, T, cap)
+    out = [_align_block(D[s], M[s], T if T.shape[0] == 1 else T[s], cap) for s in _chunks(F, step)]
+    return np.concatenate([c for c, _ in out]), np.concatenate([sh for _, sh in out])
+
+
+def _align_block(D, M, T, cap):
+    """:func:`_align` of one block of frames."""
     D = np.where(M[..., None], D, _FAR)
-    shift = _masked_median(D, M)[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
-    Dx, Dy = D[:, None, None, :, 0], D[:, None, None, :, 1]  # (F, 1, 1, n)
+    F, n = M.shape
+    med = _masked_median(D.swapaxes(-1, -2), M[:, None, :])  # (F, 2)
+    shift = med[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
+    # layout (F, P, n, 13): the joint axis last, so the nearest-joint reductions run
+    # over contiguous memory
+    Dx, Dy = D[:, None, :, None, 0], D[:, None, :, None, 1]  # (F, 1, n, 1)
+    Tx, Ty = T[..., 0], T[..., 1]  # (F or 1, P, 13)
     cap2 = cap * cap
+    P = T.shape[1]
+    res = np.empty((F, P, 2, n))
+    # flat index of joint 0 of each (frame, template, detection) and (frame, template)
+    row = 13 * np.arange(F * P * n)
+    tpl = 13 * np.repeat(np.arange(F * P), n)
     for it in range(4):
-        Tt = T + shift[..., None, :]  # (F, P, 13, 2)
-        dx = Dx - Tt[..., :, None, 0]  # (F, P, 13, n)
-        dy = Dy - Tt[..., :, None, 1]
-        d2 = dx * dx + dy * dy
+        Tsx = Tx + shift[..., 0:1]  # (F, P, 13) translated templates
+        Tsy = Ty + shift[..., 1:2]
+        d2 = Dx - Tsx[:, :, None, :]  # (F, P, n, 13): dx, squared in place below
+        dy = Dy - Tsy[:, :, None, :]
+        np.multiply(d2, d2, out=d2)
+        np.multiply(dy, dy, out=dy)
+        np.add(d2, dy, out=d2)
+        nn = np.argmin(d2, axis=-1).reshape(-1)  # nearest joint per detection
         if it == 3:
             break
-        nn = np.argmin(d2, axis=-2)[..., None]  # nearest joint per detection (F, P, n, 1)
-        res = D[:, None] - np.take_along_axis(Tt, nn, axis=-2)  # (F, P, n, 2)
-        w = np.take_along_axis(d2, nn.swapaxes(-1, -2), axis=-2)[..., 0, :] < cap2
+        # its residual (the same difference as above, from the small arrays) and distance
+        j = tpl + nn
+        res[:, :, 0] = Dx[..., 0] - Tsx.reshape(-1)[j].reshape(F, P, n)
+        res[:, :, 1] = Dy[..., 0] - Tsy.reshape(-1)[j].reshape(F, P, n)
+        w = d2.reshape(-1)[row + nn].reshape(F, P, 1, n) < cap2
         shift = shift + _masked_median(res, w)
-    d = np.sqrt(np.minimum(d2, cap2))
+    # the capped distances' minima (min and the cap commute; sqrt is monotonic)
+    near = np.minimum(d2.reshape(-1)[row + nn].reshape(F, P, n), cap2)
     nv = np.maximum(M.sum(axis=1), 1)[:, None]
-    cost = (d.min(axis=-2) * M[:, None, :]).sum(axis=-1) / nv + d.min(axis=-1).mean(axis=-1)
+    cost = (np.sqrt(near) * M[:, None, :]).sum(axis=-1) / nv + np.sqrt(
+        np.minimum(d2.min(axis=-2), cap2)
+    ).mean(axis=-1)
     return cost, shift
 
 
@@ -315,12 +350,18 @@ def _fit_proportions(D, M, az, ext, bases, *, gain=0.03):
     ``gain`` (so a Table 3 walker keeps the exact thesis template).
     """
 
+    memo = {}
+
     def cost(t3, k, ks):
-        t = adapt_template(t3, **k)
-        s = ext / _extent(t)
-        T2 = template2d(az, t)
-        c, _ = _align(D / s, M, T2[ks], 0.3)
-        return float(c.min(axis=1).sum() * s)
+        # the second round of the descent revisits proportions the first one scored
+        key = (id(t3), k["legs"], k["arms"], k["head"])
+        if key not in memo:
+            t = adapt_template(t3, **k)
+            s = ext / _extent(t)
+            T2 = template2d(az, t)
+            c, _ = _align(D / s, M, T2[ks], 0.3)
+            memo[key] = float(c.min(axis=1).sum() * s)
+        return memo[key]
 
     c0 = None
     best = (np.inf, None)
