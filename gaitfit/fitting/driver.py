@@ -169,13 +169,30 @@ def _multistart(pb: Problem, opts: FitOptions) -> tuple[int, Run]:
     if len(pb.starts) == 1:
         return 0, solve_robust(to_jnp(pb.starts[0]), pb.data, pb.prior, opts, opts.robust)
     quick = dataclasses.replace(opts, max_steps=20)
-    runs = [solve_robust(to_jnp(th), pb.data, pb.prior, quick, False) for th in pb.starts]
+    # a start listed twice (a hint on the azimuth grid: 45 and -45 deg are on the
+    # all-round grid) is solved once; its copies keep their places in the ranking, so
+    # the answer, and the start index reported, are those of solving every copy
+    screened: dict = {}
+    keys = [_start_key(th) for th in pb.starts]
+    for key, th in zip(keys, pb.starts, strict=True):
+        if key not in screened:
+            screened[key] = solve_robust(to_jnp(th), pb.data, pb.prior, quick, False)
+    runs = [screened[key] for key in keys]
     order = sorted(range(len(runs)), key=lambda k: (runs[k].cost, k))[:N_REFINED]
-    refined = []
+    refined, done = [], {}
     for k in order:
-        r2 = solve_robust(runs[k].theta, pb.data, pb.prior, opts, opts.robust)
+        if keys[k] not in done:
+            done[keys[k]] = solve_robust(runs[k].theta, pb.data, pb.prior, opts, opts.robust)
+        r2 = done[keys[k]]
         refined.append((k, r2._replace(steps=runs[k].steps + r2.steps)))
     return min(refined, key=lambda kr: (_total_cost(kr[1], pb), kr[0]))
+
+
+def _start_key(theta: dict) -> tuple:
+    """A start's parameters as a hashable key (equal keys: the same start)."""
+    return tuple(
+        (k, np.shape(v), np.asarray(v, dtype=float).tobytes()) for k, v in sorted(theta.items())
+    )
 
 
 def _total_cost(run: Run, pb: Problem) -> float:
