@@ -170,11 +170,13 @@ def _fit_view(D, M, t3=None):
     return float(fine[np.argmin(score(fine, D, M, 10))] % 360.0)
 
 
-def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
+def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf), phasors=None):
     """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
     ``phi_t = phi0 + f t`` (cycles, f in cycles per frame, the period within
     ``period_range`` frames and at most 4 times the video); returns ``phi0, f`` and the
-    template cost of that rhythm on a subsample of the frames."""
+    template cost of that rhythm on a subsample of the frames.  ``phasors``: a dict that
+    keeps the periodogram's ``exp(-4 pi i t f)`` matrices between calls on the same
+    frames (the view and its front/back twin)."""
     T = template2d(az, t3)[None, ::10]  # 36 phases
     cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
     c = np.concatenate(cs) if cs else np.zeros((0, 36))
@@ -189,10 +191,10 @@ def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
     periods = np.exp(np.linspace(np.log(lo), np.log(hi), 3000))
     f = 1.0 / periods
     zph = wt * np.exp(4j * np.pi * ph)
-    z = zph @ np.exp(-4j * np.pi * np.outer(tt, f))
+    z = zph @ _phasor_matrix(phasors, tt, f)
     fbest = f[np.argmax(np.abs(z))]
     fine = fbest * (1 + np.linspace(-0.02, 0.02, 201))
-    z = zph @ np.exp(-4j * np.pi * np.outer(tt, fine))
+    z = zph @ _phasor_matrix(phasors, tt, fine)
     kb = int(np.argmax(np.abs(z)))
     fbest = fine[kb]
     # choose phi0 or phi0 + 1/2 by template cost; and f, 2 f or f / 2 (a real walker's
@@ -211,6 +213,16 @@ def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
             if best is None or (c < best[0] if fc == best[2] else c < 0.9 * best[0]):
                 best = (c, ph0 + off, fc)
     return float(best[1]), float(best[2]), float(best[0])
+
+
+def _phasor_matrix(cache, tt, f):
+    """``exp(-4 pi i outer(tt, f))``, kept in ``cache`` (a dict, or ``None``: not kept)."""
+    if cache is None:
+        return np.exp(-4j * np.pi * np.outer(tt, f))
+    key = (tt.tobytes(), f.tobytes())
+    if key not in cache:
+        cache[key] = np.exp(-4j * np.pi * np.outer(tt, f))
+    return cache[key]
 
 
 def label_tracks(dets, ids, *, fps=None, facing=None):
@@ -293,12 +305,13 @@ def label(
     good = M.sum(axis=1) >= 4
     if good.sum() < 3:
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
-    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3, prange)
+    ph = {}  # the periodogram's matrices, shared by the two views
+    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3, prange, ph)
     # a walker centred in the image looks alike from the front and the back quarter
     # (az, 180 - az) in any one frame; only the rhythm (phase moving forward) differs:
     # the cheaper rhythm wins
     back = (180.0 - az) % 360.0
-    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3, prange)
+    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3, prange, ph)
     if c2 < cost:
         az, phi0, f = back, p2, f2
     votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
