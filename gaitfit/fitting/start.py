@@ -46,7 +46,10 @@ __all__ = [
 
 #: frames fitted at most (longer recordings are thinned, then cut to the centre)
 MAX_FRAMES = 2048
-_BUCKETS = (64, 128, 256, 384, 512, 768, 1024, 1536, 2048)
+#: padded frame counts (:func:`bucket`): steps of 1.5x and 1.33x, so at most a third of
+#: the frames fitted are padding (a 2D fit's LM step of 86 frames, a CMU walk at 30 fps:
+#: 25 % cheaper padded to 96 than to 128; ``benchmarks/end_to_end.py``)
+_BUCKETS = (64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048)
 
 #: mean heading change (deg per cycle) above which the path and heading splines get knots
 #: every cycle (at most twice ``max_knot_intervals``): a walker turning 120 deg in 4
