@@ -54,15 +54,15 @@ class Labelling(NamedTuple):
 
 
 def _masked_median(v, w):
-    """Median over axis -2 of ``v (..., n, 2)`` where ``w (..., n)``; 0 where none."""
-    vs = np.sort(np.where(w[..., None], v, np.nan), axis=-2)  # NaN sort last
-    k = w.sum(axis=-1)
-    lo = np.maximum((k - 1) // 2, 0)[..., None, None]
-    hi = np.maximum(k // 2, 0)[..., None, None]
-    lo = np.broadcast_to(lo, vs.shape[:-2] + (1, 2))
-    hi = np.broadcast_to(hi, vs.shape[:-2] + (1, 2))
-    med = 0.5 * (np.take_along_axis(vs, lo, -2) + np.take_along_axis(vs, hi, -2))[..., 0, :]
-    return np.where((k > 0)[..., None], med, 0.0)
+    """Median over the last axis of ``v (..., n)`` where ``w`` (broadcast to ``v``); 0
+    where none.  The masked values sort last (+inf); the median's two middle order
+    statistics are gathered by flat index (a contiguous sort, no ``take_along_axis``)."""
+    vs = np.sort(np.where(w, v, np.inf), axis=-1)
+    k = np.broadcast_to(w, vs.shape).sum(axis=-1)
+    base = np.arange(k.size) * vs.shape[-1]
+    fv, kf = vs.reshape(-1), k.reshape(-1)
+    med = 0.5 * (fv[base + np.maximum((kf - 1) // 2, 0)] + fv[base + np.maximum(kf // 2, 0)])
+    return np.where(k > 0, med.reshape(k.shape), 0.0)
 
 
 #: Where :func:`_pad` puts padding (torso units or px): farther than any cap from a dot.
@@ -83,6 +83,11 @@ def _pad(dets, frames, keep=None):
     return D, M
 
 
+#: Frames per block of :func:`_align`: about this many detection-joint distances at a
+#: time (~400 KiB per float64 array), so that the working arrays stay in cache
+_ALIGN_BLOCK = 50_000
+
+
 def _align(D, M, T, cap):
     """Chamfer cost of detections against templates, batched over frames.
 
@@ -91,26 +96,56 @@ def _align(D, M, T, cap):
     is translated (median alignment, then three robust refinements: the median residual
     of the detections within ``cap`` of their nearest joint).  Returns cost ``(F, P)``
     (mean capped distance of the dots to their nearest joint plus that of the joints to
-    their nearest dot) and translation ``(F, P, 2)``.
+    their nearest dot) and translation ``(F, P, 2)``.  Frames are independent: they are
+    aligned in blocks (:data:`_ALIGN_BLOCK`), which gives the same numbers.
     """
+    F = D.shape[0]
+    step = max(1, _ALIGN_BLOCK // max(T.shape[1] * D.shape[1] * 13, 1))
+    if F <= step:
+        return _align_block(D, M, T, cap)
+    out = [_align_block(D[s], M[s], T if T.shape[0] == 1 else T[s], cap) for s in _chunks(F, step)]
+    return np.concatenate([c for c, _ in out]), np.concatenate([sh for _, sh in out])
+
+
+def _align_block(D, M, T, cap):
+    """:func:`_align` of one block of frames."""
     D = np.where(M[..., None], D, _FAR)
-    shift = _masked_median(D, M)[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
-    Dx, Dy = D[:, None, None, :, 0], D[:, None, None, :, 1]  # (F, 1, 1, n)
+    F, n = M.shape
+    med = _masked_median(D.swapaxes(-1, -2), M[:, None, :])  # (F, 2)
+    shift = med[:, None, :] - np.median(T, axis=-2)  # (F, P, 2)
+    # layout (F, P, n, 13): the joint axis last, so the nearest-joint reductions run
+    # over contiguous memory
+    Dx, Dy = D[:, None, :, None, 0], D[:, None, :, None, 1]  # (F, 1, n, 1)
+    Tx, Ty = T[..., 0], T[..., 1]  # (F or 1, P, 13)
     cap2 = cap * cap
+    P = T.shape[1]
+    res = np.empty((F, P, 2, n))
+    # flat index of joint 0 of each (frame, template, detection) and (frame, template)
+    row = 13 * np.arange(F * P * n)
+    tpl = 13 * np.repeat(np.arange(F * P), n)
     for it in range(4):
-        Tt = T + shift[..., None, :]  # (F, P, 13, 2)
-        dx = Dx - Tt[..., :, None, 0]  # (F, P, 13, n)
-        dy = Dy - Tt[..., :, None, 1]
-        d2 = dx * dx + dy * dy
+        Tsx = Tx + shift[..., 0:1]  # (F, P, 13) translated templates
+        Tsy = Ty + shift[..., 1:2]
+        d2 = Dx - Tsx[:, :, None, :]  # (F, P, n, 13): dx, squared in place below
+        dy = Dy - Tsy[:, :, None, :]
+        np.multiply(d2, d2, out=d2)
+        np.multiply(dy, dy, out=dy)
+        np.add(d2, dy, out=d2)
+        nn = np.argmin(d2, axis=-1).reshape(-1)  # nearest joint per detection
         if it == 3:
             break
-        nn = np.argmin(d2, axis=-2)[..., None]  # nearest joint per detection (F, P, n, 1)
-        res = D[:, None] - np.take_along_axis(Tt, nn, axis=-2)  # (F, P, n, 2)
-        w = np.take_along_axis(d2, nn.swapaxes(-1, -2), axis=-2)[..., 0, :] < cap2
+        # its residual (the same difference as above, from the small arrays) and distance
+        j = tpl + nn
+        res[:, :, 0] = Dx[..., 0] - Tsx.reshape(-1)[j].reshape(F, P, n)
+        res[:, :, 1] = Dy[..., 0] - Tsy.reshape(-1)[j].reshape(F, P, n)
+        w = d2.reshape(-1)[row + nn].reshape(F, P, 1, n) < cap2
         shift = shift + _masked_median(res, w)
-    d = np.sqrt(np.minimum(d2, cap2))
+    # the capped distances' minima (min and the cap commute; sqrt is monotonic)
+    near = np.minimum(d2.reshape(-1)[row + nn].reshape(F, P, n), cap2)
     nv = np.maximum(M.sum(axis=1), 1)[:, None]
-    cost = (d.min(axis=-2) * M[:, None, :]).sum(axis=-1) / nv + d.min(axis=-1).mean(axis=-1)
+    cost = (np.sqrt(near) * M[:, None, :]).sum(axis=-1) / nv + np.sqrt(
+        np.minimum(d2.min(axis=-2), cap2)
+    ).mean(axis=-1)
     return cost, shift
 
 
@@ -135,11 +170,13 @@ def _fit_view(D, M, t3=None):
     return float(fine[np.argmin(score(fine, D, M, 10))] % 360.0)
 
 
-def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
+def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf), phasors=None):
     """Per-frame phase at ``az`` on frames ``tt``, then a constant rhythm
     ``phi_t = phi0 + f t`` (cycles, f in cycles per frame, the period within
     ``period_range`` frames and at most 4 times the video); returns ``phi0, f`` and the
-    template cost of that rhythm on a subsample of the frames."""
+    template cost of that rhythm on a subsample of the frames.  ``phasors``: a dict that
+    keeps the periodogram's ``exp(-4 pi i t f)`` matrices between calls on the same
+    frames (the view and its front/back twin)."""
     T = template2d(az, t3)[None, ::10]  # 36 phases
     cs = [_align(D[s], M[s], T, 0.3)[0] for s in _chunks(len(D), 32)]
     c = np.concatenate(cs) if cs else np.zeros((0, 36))
@@ -154,10 +191,10 @@ def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
     periods = np.exp(np.linspace(np.log(lo), np.log(hi), 3000))
     f = 1.0 / periods
     zph = wt * np.exp(4j * np.pi * ph)
-    z = zph @ np.exp(-4j * np.pi * np.outer(tt, f))
+    z = zph @ _phasor_matrix(phasors, tt, f)
     fbest = f[np.argmax(np.abs(z))]
     fine = fbest * (1 + np.linspace(-0.02, 0.02, 201))
-    z = zph @ np.exp(-4j * np.pi * np.outer(tt, fine))
+    z = zph @ _phasor_matrix(phasors, tt, fine)
     kb = int(np.argmax(np.abs(z)))
     fbest = fine[kb]
     # choose phi0 or phi0 + 1/2 by template cost; and f, 2 f or f / 2 (a real walker's
@@ -176,6 +213,16 @@ def _fit_rhythm(D, M, tt, az, t3=None, period_range=(8.0, np.inf)):
             if best is None or (c < best[0] if fc == best[2] else c < 0.9 * best[0]):
                 best = (c, ph0 + off, fc)
     return float(best[1]), float(best[2]), float(best[0])
+
+
+def _phasor_matrix(cache, tt, f):
+    """``exp(-4 pi i outer(tt, f))``, kept in ``cache`` (a dict, or ``None``: not kept)."""
+    if cache is None:
+        return np.exp(-4j * np.pi * np.outer(tt, f))
+    key = (tt.tobytes(), f.tobytes())
+    if key not in cache:
+        cache[key] = np.exp(-4j * np.pi * np.outer(tt, f))
+    return cache[key]
 
 
 def label_tracks(dets, ids, *, fps=None, facing=None):
@@ -258,12 +305,13 @@ def label(
     good = M.sum(axis=1) >= 4
     if good.sum() < 3:
         raise GaitfitError("too few frames with dots to find the gait; track a longer video")
-    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3, prange)
+    ph = {}  # the periodogram's matrices, shared by the two views
+    phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3, prange, ph)
     # a walker centred in the image looks alike from the front and the back quarter
     # (az, 180 - az) in any one frame; only the rhythm (phase moving forward) differs:
     # the cheaper rhythm wins
     back = (180.0 - az) % 360.0
-    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3, prange)
+    p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3, prange, ph)
     if c2 < cost:
         az, phi0, f = back, p2, f2
     votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
@@ -315,12 +363,18 @@ def _fit_proportions(D, M, az, ext, bases, *, gain=0.03):
     ``gain`` (so a Table 3 walker keeps the exact thesis template).
     """
 
+    memo = {}
+
     def cost(t3, k, ks):
-        t = adapt_template(t3, **k)
-        s = ext / _extent(t)
-        T2 = template2d(az, t)
-        c, _ = _align(D / s, M, T2[ks], 0.3)
-        return float(c.min(axis=1).sum() * s)
+        # the second round of the descent revisits proportions the first one scored
+        key = (id(t3), k["legs"], k["arms"], k["head"])
+        if key not in memo:
+            t = adapt_template(t3, **k)
+            s = ext / _extent(t)
+            T2 = template2d(az, t)
+            c, _ = _align(D / s, M, T2[ks], 0.3)
+            memo[key] = float(c.min(axis=1).sum() * s)
+        return memo[key]
 
     c0 = None
     best = (np.inf, None)
