@@ -58,24 +58,23 @@ def test_fit_without_x64_in_a_fresh_process_gives_the_same_numbers(tmp_path):
     np.savez(npz, positions=pos, times=np.asarray(tr.times))
     env = {k: v for k, v in os.environ.items() if k != "JAX_ENABLE_X64"}
     env["PYTHONPATH"] = REPO + os.pathsep + env.get("PYTHONPATH", "")
-    proc = subprocess.run(
-        [sys.executable, "-c", _FIT_SRC, str(npz)],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=600,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    fresh = json.loads(proc.stdout.strip().splitlines()[-1])
+
+    def run(extra):  # a fresh process each: no state left by other tests (BLAS threads,
+        # XLA flags, compiled programs) in a test worker can tell the two apart
+        proc = subprocess.run(
+            [sys.executable, "-c", _FIT_SRC, str(npz)],
+            capture_output=True,
+            text=True,
+            env={**env, **extra},
+            timeout=600,
+        )
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        return json.loads(proc.stdout.strip().splitlines()[-1])
+
+    fresh = run({})
     assert fresh.pop("x64_after") is False  # the caller's setting is left alone
-    ns = {}
-    argv, sys.argv = sys.argv, ["-c", str(npz)]
-    try:  # this process: x64 on (conftest)
-        exec(_FIT_SRC.replace("print(json.dumps(out))", ""), ns)
-    finally:
-        sys.argv = argv
-    here = json.loads(json.dumps(ns["out"]))
-    here.pop("x64_after")
+    here = run({"JAX_ENABLE_X64": "1"})  # a caller with x64 on
+    assert here.pop("x64_after") is True
     assert here["warnings"] == fresh["warnings"]
     a, b = dict(_numbers(here)), dict(_numbers(fresh))
     assert a.keys() == b.keys() and len(a) >= 20  # hip pitch withheld (issue 13)
