@@ -326,8 +326,18 @@ def batch_two_cores(n, reps=3):
         ctx.Process(target=_core_worker, args=(cores[i], half[i], 11 + i, reps, barrier, queue))
         for i in (0, 1)
     ]
-    for p in procs:
+    own = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    for i, p in enumerate(procs):
+        # start each worker already pinned: os.sched_setaffinity(0, ...) in the worker
+        # pins only its calling thread, and the threads that importing jax starts (before
+        # the worker runs) would keep the parent's core, so both workers' XLA work shared
+        # one core (0.44 s per 100 trials in each worker against 0.17-0.20 s started
+        # pinned, benchmarks/README.md)
+        if own is not None:
+            os.sched_setaffinity(0, {cores[i]})
         p.start()
+    if own is not None:
+        os.sched_setaffinity(0, own)
     outs = [queue.get(timeout=1800) for _ in procs]
     for p in procs:
         p.join()
