@@ -71,11 +71,11 @@ LAMBDA0 = 1e-4
 STAT_TOL = 1e-2
 
 #: move every trial point along the phase gauge to the priors' least (:func:`regauge`;
-#: read when :func:`lm` is traced).  Off: with it, the torso-only batch takes 24 % fewer
-#: LM steps and ends nearer the optimum (``benchmarks/README.md``, branch ``perf``), but
-#: the CMU population leaves move by up to 0.07 deg (``tests/fitting/test_population.py``
-#: holds them to 0.05): ``population.json`` is to be refitted with it first
-GAUGE = False
+#: read when :func:`lm` is traced).  On: the torso-only batch of ``benchmarks/fit.py``
+#: takes 15 LM steps (median; max 45) instead of 18 (max 187) and ends ~7x nearer the
+#: optimum, since without it the statistical stop fired while the LM crept along the
+#: gauge (``benchmarks/README.md``); ``population.json`` was refitted with it
+GAUGE = True
 
 
 class LMState(NamedTuple):
