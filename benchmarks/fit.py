@@ -20,7 +20,7 @@ optimistix's Levenberg-Marquardt on the same residual, plus batch throughput.
    cost) dispatched asynchronously, by ``jax.lax.map(batch_size=chunk)`` and by a Python
    loop of single fits.  Throughput in fits/s; compile time separately.
 
-Targets (issue): speedup_vs_scipy_fd >= 30, speedup_vs_scipy_jax >= 5,
+Targets (issue): speedup_vs_scipy_fd >= 30, speedup_vs_scipy_jax >= 10 (issue 13; 5 before it),
 batch_fits_per_s >= 1000 on 2 cores.  The JSON object (``--json``) is the last line on
 stdout; the table goes to stderr.  Timings on a shared machine are noisy: compare the
 ratios, which are measured in the same run.
@@ -701,7 +701,7 @@ def main(argv=None):
     )
     targets = {
         "speedup_vs_scipy_fd": {"target": 30.0, "value": s["speedup_vs_scipy_fd"]},
-        "speedup_vs_scipy_jax": {"target": 5.0, "value": s["speedup_vs_scipy_jax"]},
+        "speedup_vs_scipy_jax": {"target": 10.0, "value": s["speedup_vs_scipy_jax"]},
         "batch_fits_per_s": {"target": 1000.0, "value": b["batch_fits_per_s"]},
     }
     for v in targets.values():

@@ -172,6 +172,11 @@ def _trend_degree(t, lT) -> int:
     return trend_degree(float(np.ptp(t)) / math.exp(float(lT)))
 
 
+#: compiled once per padded frame bucket; run eagerly, op by op, the prediction cost
+#: 0.4 s per file (``benchmarks/README.md``, analyze_many.py)
+_predict = jax.jit(predict)
+
+
 def walking_direction(th, data: FitData, T_real: int):
     """(T_real,) the fitted walker's walking direction (rad) about the model's body
     vertical, in the heading's convention (``rot_y(psi) e_x`` in the axes
@@ -181,7 +186,7 @@ def walking_direction(th, data: FitData, T_real: int):
     about the walking direction as the direct ones are (DESIGN.md: "the heading
     removed"), not about the fitted facing spline.  ``None`` where it cannot be found
     (then the yaws are read about the facing's trend)."""
-    pred = np.asarray(predict(jax.tree.map(jnp.asarray, th), data))[:T_real]
+    pred = np.asarray(_predict(jax.tree.map(jnp.asarray, th), data))[:T_real]
     t = np.asarray(data.t)[:T_real]
     try:
         f, _ = local_heading(pred, t, math.exp(float(th["log_T"])), walking_up(pred))
