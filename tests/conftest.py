@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from gaitfit import runtime
@@ -13,3 +14,32 @@ runtime.enable_float64()
 
 REPO = Path(__file__).resolve().parents[1]
 EXTERNAL = (REPO / ".." / "shared" / "data" / "external").resolve()
+
+
+_OWN_CACHE = []  # the folder this process made (removed when the run ends)
+
+
+def pytest_configure(config):
+    """One persistent XLA compilation cache for the whole run, in a fresh folder of its
+    own (never the user's cache): made by the main pytest process before it starts the
+    pytest-xdist workers, which inherit ``GAITFIT_CACHE_DIR``, so that the workers and
+    the command-line tests' subprocesses compile each program once between them;
+    removed at the end.  ``GAITFIT_TEST_CACHE=0`` turns it off; an explicit
+    ``GAITFIT_CACHE_DIR`` is used as it is (and kept)."""
+    import tempfile
+
+    if os.environ.get("GAITFIT_TEST_CACHE", "1") == "0":
+        return
+    if not os.environ.get("GAITFIT_CACHE_DIR") and not hasattr(config, "workerinput"):
+        d = tempfile.mkdtemp(prefix="gaitfit-tests-jax-")
+        _OWN_CACHE.append(d)
+        os.environ["GAITFIT_CACHE_DIR"] = d
+    if os.environ.get("GAITFIT_CACHE_DIR"):
+        runtime.enable_compilation_cache()
+
+
+def pytest_unconfigure(config):
+    import shutil
+
+    for d in _OWN_CACHE:
+        shutil.rmtree(d, ignore_errors=True)
