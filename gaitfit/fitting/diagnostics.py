@@ -174,11 +174,12 @@ class Turning(Diagnostic):
 
 @dataclass(frozen=True)
 class WeakRatio(Diagnostic):
-    """3D: the hip yaw (the torsion ratio's denominator) is ``hip_yaw`` +- ``stderr`` deg,
-    not resolved from zero at one stderr.  The ratio is still reported with its first-order
-    stderr (issue 13 item 4: withhold only what the data cannot determine at all); near a
-    zero denominator that stderr is a linearisation and the ratio's distribution is
-    heavy-tailed, so read the value as weakly determined."""
+    """The hip yaw (the torsion ratio's denominator) is ``hip_yaw`` +- ``stderr`` deg (in
+    2D the stderr with the view held), not resolved from zero at one stderr.  The ratio
+    is still reported with its first-order stderr (issue 13 item 4: withhold only what
+    the data cannot determine at all); near a zero denominator that stderr is a
+    linearisation and the ratio's distribution is heavy-tailed, so read the value as
+    weakly determined."""
 
     hip_yaw: float
     stderr: float

@@ -19,7 +19,7 @@ from .. import runtime
 from ..core.bodyframe import estimate_period
 from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
-from .diagnostics import DegenerateView, Spikes, SteadyWindow
+from .diagnostics import DegenerateView, Spikes, SteadyWindow, WeakRatio
 from .forward import FLEX_KEYS, with_flex
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
@@ -426,5 +426,9 @@ def _degenerate(az: float, indices: dict, diags: list) -> tuple[dict, list]:
     for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
         out[part] = {**indices[part], "y": null}
     # the torsion-ratio / yaw nulls are now explained by the view
-    keep = [d for d in diags if not (getattr(d, "index", None) == "torsion_ratio")]
+    keep = [
+        d
+        for d in diags
+        if getattr(d, "index", None) != "torsion_ratio" and not isinstance(d, WeakRatio)
+    ]
     return out, [*keep, DegenerateView(view, az)]

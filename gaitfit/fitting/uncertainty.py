@@ -457,20 +457,20 @@ def assess(
     se_logit = float(np.sqrt(max(g_logit @ cov @ g_logit, 0.0)))
     cm_null = not np.isfinite(se["cm"]) or se["cm"] > 0.05 or se_logit > 0.25
     rh_y = float(vals["rot_h"][1])
-    # null only what the data cannot determine at all: the hip yaw not resolved from
-    # zero leaves the ratio undefined; otherwise value +- stderr (issue 13 item 4: a
-    # ratio of 0.24 +- 0.18 is information).  In 2D the hip yaw is judged with the view
-    # held (conditional stderr): an unknown azimuth scales both yaws alike (their image
-    # motion is ~ yaw * sin(azimuth)), which leaves their ratio determined.  In 3D no view
-    # confounds the yaws: a weak hip yaw (131_01: 12.7 +- 17 deg, its stderr inflated by
-    # lag-1 r = 0.95) leaves the ratio weakly determined, not undetermined, so it is
-    # reported with its stderr and a warning (WeakRatio) instead of withheld
+    # null only what the data cannot determine at all: a zero hip yaw or an infinite
+    # stderr leaves the ratio undefined; otherwise value +- stderr (issue 13 item 4: a
+    # ratio of 0.24 +- 0.18 is information).  A weak hip yaw (not resolved from zero at
+    # one stderr) leaves the ratio weakly determined, not undetermined: it is reported
+    # with its stderr and a warning (WeakRatio).  3D: 131_01, hip yaw 12.7 +- 17 deg (its
+    # stderr inflated by lag-1 r = 0.95).  2D: the hip yaw is judged with the view held
+    # (conditional stderr: an unknown azimuth scales both yaws alike, their image motion
+    # ~ yaw * sin(azimuth), which leaves their ratio determined); CMU 35_01 at 60 deg,
+    # torsion 1.10 +- 1.16 against 1.26 in 3D (docs/video_validation.md).  Near the side
+    # and front views the yaws are withheld for the view instead (driver._degenerate)
     se_rh_y = se_rh[1] if dim == 3 else _conditional_se(jac[8], cov, th, ("az", "el"))
     tr_null = not np.isfinite(se["torsion_ratio"]) or rh_y < 1e-6
     weak = None
-    if dim != 3:
-        tr_null = tr_null or se_rh_y > rh_y
-    elif not tr_null and se_rh_y > rh_y:
+    if not tr_null and se_rh_y > rh_y:
         weak = dg.WeakRatio(rh_y, float(se_rh_y))  # degrees, like vals
     shr_null = (
         not np.isfinite(se["shoulder_hip_ratio"])

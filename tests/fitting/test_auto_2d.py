@@ -1,7 +1,7 @@
 """The default 2D fit (issue 14 item 3): the thesis model, then the flexible one held by
 the population prior, kept only where the thesis model leaves time-correlated misfit
-(``driver.flexible_wins``); the yaws and the torsion ratio reported with their stderr
-unless the hip yaw is not resolved from zero even with the view held."""
+(``driver.flexible_wins``); the yaws and the torsion ratio reported with their stderr,
+a hip yaw not resolved from zero even with the view held with a warning (WeakRatio)."""
 
 from __future__ import annotations
 
@@ -139,3 +139,24 @@ def test_a_real_walk_whose_far_hip_is_always_hidden_withholds_the_hip_indices():
     assert res.indices["hip_rotation_deg"]["y"]["value"] is None
     assert res.indices["shoulder_rotation_deg"]["y"]["value"] is not None
     assert any("left hip was seen in 0 %" in w for w in warning_texts(res))
+
+
+def test_a_weak_hip_yaw_in_2d_reports_the_ratio_with_its_stderr_and_says_so():
+    """A hip yaw of 0.2 deg under 5 px of noise, the view given: the hip yaw is not
+    resolved from zero, so the torsion ratio (truth 6.5 / 0.2 = 32.5) is weakly
+    determined. It is reported with its stderr and the WeakRatio warning (issue 13 item
+    4, as in 3D), not withheld; the yaw itself is covered by its stderr."""
+    import dataclasses
+
+    from gaitfit.fitting.diagnostics import WeakRatio
+
+    p0 = pattern("1.10-4.00")
+    h = np.asarray(p0.hip_rotation_deg, float).copy()
+    h[1] = 0.2
+    t3 = synthesize(dataclasses.replace(p0, hip_rotation_deg=h), fps=30.0, cycles=3.0)
+    res = fit(_image(t3.canonical(), 45.0, noise=5.0, seed=5), azimuth_deg=45.0, elevation_deg=0.0)
+    tr, hy = res.indices["torsion_ratio"], res.indices["hip_rotation_deg"]["y"]
+    assert tr["value"] is not None and np.isfinite(tr["stderr"]) and tr["stderr"] > 0
+    assert hy["stderr"] > hy["value"] > 0  # the premise: not resolved from zero
+    assert abs(hy["value"] - 0.2) < 2 * hy["stderr"]
+    assert any(isinstance(d, WeakRatio) for d in res.diagnostics)
