@@ -59,8 +59,12 @@ def normalize_azimuth(a: float) -> float:
 
 def degenerate_view(azimuth_deg: float) -> str | None:
     """``"side view"`` (within :data:`SIDE_VIEW_DEG` of 0/180 deg), ``"front view"``
-    (within :data:`FRONT_VIEW_DEG` of +-90 deg) or ``None``."""
-    a = abs(normalize_azimuth(azimuth_deg))
+    (within :data:`FRONT_VIEW_DEG` of +-90 deg) or ``None``; a view on the boundary
+    (75 deg) is not degenerate.  The azimuth is rounded to 1e-6 deg first: a view given
+    to the fit is held by a stiff prior to within ~1e-11 deg of the given value, and
+    75 deg came back as 75.00000000001 (front view) or 74.99999999999 (not) from fit
+    to fit (scripts/coverage.py at 75 and 105 deg: 4 of 6 walkers withheld)."""
+    a = round(abs(normalize_azimuth(azimuth_deg)), 6)
     if min(a, 180.0 - a) < SIDE_VIEW_DEG:
         return "side view"
     if abs(a - 90.0) < FRONT_VIEW_DEG:

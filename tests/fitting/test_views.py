@@ -131,3 +131,15 @@ def test_frames_without_joints_leak_no_warnings():
         warnings.simplefilter("error")
         res = fit(traj.with_positions(pos))
     assert res.indices["cm"]["value"] == pytest.approx(float(params.cm), abs=0.01)
+
+
+def test_a_view_on_the_degenerate_boundary_does_not_flip_with_rounding():
+    """A given 75 deg view comes back from the fit within ~1e-11 deg, on either side:
+    the boundary (15 deg from the front view) must not depend on which."""
+    from gaitfit.fitting.driver import FRONT_VIEW_DEG, SIDE_VIEW_DEG, degenerate_view
+
+    for edge in (90.0 - FRONT_VIEW_DEG, 90.0 + FRONT_VIEW_DEG, SIDE_VIEW_DEG, -SIDE_VIEW_DEG):
+        for eps in (-1e-9, 0.0, 1e-9):
+            assert degenerate_view(edge + eps) is None, edge + eps
+    assert degenerate_view(90.0 - FRONT_VIEW_DEG + 1e-3) == "front view"
+    assert degenerate_view(SIDE_VIEW_DEG - 1e-3) == "side view"
