@@ -28,6 +28,10 @@ def pytest_configure(config):
     ``GAITFIT_CACHE_DIR`` is used as it is (and kept)."""
     import tempfile
 
+    # LLVM at -O0, as the command line compiles a one-shot run (runtime.fast_compile):
+    # set before any JAX backend starts and inherited by the workers, the notebooks'
+    # kernels and the CLI subprocesses; GAITFIT_FAST_COMPILE=0 keeps -O2
+    runtime.fast_compile()
     if os.environ.get("GAITFIT_TEST_CACHE", "1") == "0":
         return
     if not os.environ.get("GAITFIT_CACHE_DIR") and not hasattr(config, "workerinput"):
