@@ -20,17 +20,18 @@ _OWN_CACHE = []  # the folder this process made (removed when the run ends)
 
 
 def pytest_configure(config):
-    """One persistent XLA compilation cache for the whole run, in a fresh folder of its
-    own (never the user's cache): made by the main pytest process before it starts the
-    pytest-xdist workers, which inherit ``GAITFIT_CACHE_DIR``, so that the workers and
-    the command-line tests' subprocesses compile each program once between them;
-    removed at the end.  ``GAITFIT_TEST_CACHE=0`` turns it off; an explicit
-    ``GAITFIT_CACHE_DIR`` is used as it is (and kept)."""
+    """Compile settings for the whole run, made by the main pytest process before it
+    starts the pytest-xdist workers, which inherit them (as do the notebooks' kernels
+    and the command-line tests' subprocesses):
+
+    - LLVM at -O0, as the command line compiles a one-shot run
+      (:func:`gaitfit.runtime.fast_compile`; ``GAITFIT_FAST_COMPILE=0`` keeps -O2);
+    - one persistent XLA compilation cache in a fresh folder of its own (never the
+      user's cache), so that every process compiles each program once between them,
+      removed at the end.  ``GAITFIT_TEST_CACHE=0`` turns it off; an explicit
+      ``GAITFIT_CACHE_DIR`` is used as it is (and kept)."""
     import tempfile
 
-    # LLVM at -O0, as the command line compiles a one-shot run (runtime.fast_compile):
-    # set before any JAX backend starts and inherited by the workers, the notebooks'
-    # kernels and the CLI subprocesses; GAITFIT_FAST_COMPILE=0 keeps -O2
     runtime.fast_compile()
     if os.environ.get("GAITFIT_TEST_CACHE", "1") == "0":
         return
