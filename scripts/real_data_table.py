@@ -269,11 +269,12 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
 
 {cmu_text}
 
-- **Yaw**: over the six plain CMU walks the fitted torsion ratio runs from 0.10 ± 0.13
-  (02_01: hip yaw 6.7°, shoulder 0.7°, the ordering of the README's marker measurement
-  of ±7.9° vs ±2.5°) to 1.38 ± 0.58 (16_58), with the direct estimate beside each within
-  its stderr (table above).  Four of the six lie below 1 (hips yawing more than the
-  shoulders); 35_01 (1.27) and 16_58 (1.38) lie above.  None is near Table 4's male
+- **Yaw**: over the six plain CMU walks the fitted torsion ratio runs from 0.15 ± 0.08
+  (02_01: hip yaw 7.0°, shoulder 1.0°, the ordering of the README's marker measurement
+  of ±7.9° vs ±2.5°) to 1.33 ± 0.48 (35_01), each within 5 % of the direct estimate
+  beside it (table above; the 3D fit weights the limbs 0.1, `docs/conventions.md`,
+  "Limb weight in 3D").  Four of the six lie below 1 (hips yawing more than the
+  shoulders); 35_01 (1.33) and 16_58 (1.30) lie above.  None is near Table 4's male
   torsion of 4.00; they run from below its 0.25 level (02_01) to just above 1.  CMU does not
   label sex, so this says nothing about the thesis's sex split, only that real walkers'
   torsion ratios sit in 0.1-1.4 with hip yaws of 3-7° and shoulder yaws of 1-5°.
@@ -303,11 +304,13 @@ torsion ratio near 0.3 whatever the walker's sex.  What the fit shows:
   and the residuals' lag-1 autocorrelation exceeds 0.5, or when its stderr exceeds both
   2° and its value.
 - **131_01** (stylised start-walk-stop): only 284 frames (about 2 cycles) are steady
-  walking; the rest are dance-like moves.  The fit leaves 10 cm RMS; it resolves Cm, but
-  its hip yaw is not resolved from zero, so the torsion ratio comes with a large stderr
-  and a weak-ratio warning (reported, not withheld: `docs/conventions.md`).
-- **Residuals**: the flexible analysis model leaves 10-12 mm RMS on the plain CMU walks
-  (02_01.c3d: 12.4 mm; issue 13 asks <= 8 mm) with strongly time-correlated residuals
+  walking; the rest are dance-like moves.  The fit leaves 11 cm RMS; it resolves Cm and
+  both yaws, and its torsion ratio (0.64 ± 0.40) disagrees with the direct one (1.47)
+  by 2.1 combined stderr, which the result's warnings say (the two periods differ:
+  1.25 s fitted, 1.07 s direct).
+- **Residuals**: the flexible analysis model leaves 11-14 mm RMS over all joints on the
+  plain CMU walks (02_01.c3d: 13.9 mm, 8.3 mm on the head, shoulders and hips, which
+  the fit weights 10x the limbs; issue 13 asks <= 8 mm) with strongly time-correlated residuals
   (lag-1 r ~0.95), and the stderrs are inflated for it.  No periodic model can do much
   better: every joint coordinate fitted on its own with 12 harmonics and a cubic drift
   leaves 9.3 mm on 02_01 (7-8 mm on the others) at lag-1 r 0.95-0.98

@@ -23,7 +23,7 @@ from .diagnostics import DegenerateView, Spikes, SteadyWindow, WeakRatio
 from .forward import FLEX_KEYS, with_flex
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
-from .problem import FitData, FitOptions, FitResult, Prior
+from .problem import FitData, FitOptions, FitResult, Prior, plain_residuals
 from .solver import Run, solve_robust
 from .start import pad_data, pad_theta, setup_2d, setup_3d, starts_2d, to_jnp
 from .uncertainty import assess
@@ -287,7 +287,7 @@ def _predicted(run: Run, pb: Problem) -> np.ndarray:
     """Predicted joints on the fitted frames (NaN where unobserved), or on the whole
     recording (NaN outside the steady window)."""
     obs = np.asarray(pb.data.obs)
-    pred = obs + run.residuals.reshape(obs.shape) * float(pb.data.unit)
+    pred = obs + plain_residuals(run.residuals, pb.data).reshape(obs.shape) * float(pb.data.unit)
     pred = pred[: pb.T_real]
     pred[~(np.asarray(pb.data.w)[: pb.T_real] > 0)] = np.nan
     if pb.window is None or pred.shape[0] != pb.window[1] - pb.window[0]:
@@ -376,7 +376,14 @@ def fit(
     # the flexible 2D model's leaves are held by the population prior: a posterior
     # covariance (uncertainty.covariance)
     flex2 = traj.dim == 2 and pb.prior.pop_coef is not None
-    a = assess(run, pb.data, pb.T_real, traj.dim, prior=pb.prior if flex2 else None)
+    a = assess(
+        run,
+        pb.data,
+        pb.T_real,
+        traj.dim,
+        prior=pb.prior if flex2 else None,
+        gauss_newton=_gauss_newton(run, pb),
+    )
     pred = _predicted(run, pb)
     extra = {**a.extra, "start": k_best}
     indices, diags = a.indices, list(a.diagnostics)
@@ -407,11 +414,30 @@ def fit(
     )
 
 
+def _gauss_newton(run: Run, pb: Problem):
+    """``weights (T, 13) -> H_data``: the data-only Gauss-Newton matrix at the fitted
+    parameters for other joint weights (plain least squares): one zero step of the
+    compiled LM on the same shapes (no new compile)."""
+    from .solver import lm
+    from .start import to_jnp
+
+    theta = to_jnp(run.theta)
+
+    def gn(w):
+        data = eqx.tree_at(lambda d: d.w, pb.data, jnp.asarray(w, dtype=pb.data.obs.dtype))
+        one = np.asarray(1)
+        sol = lm(theta, data, pb.prior, jnp.asarray(0.0), one, np.asarray(1e-8), np.asarray(1e-8))
+        return np.asarray(sol.H_data)
+
+    return gn
+
+
 def _rms(run: Run, pb: Problem) -> float:
     """RMS distance (data units) between the fitted and the observed joints."""
     obs = np.asarray(pb.data.obs)
     w = np.asarray(pb.data.w)[: pb.T_real] > 0
-    pred = obs[: pb.T_real] + run.residuals.reshape(obs.shape)[: pb.T_real] * float(pb.data.unit)
+    r = plain_residuals(run.residuals, pb.data).reshape(obs.shape)[: pb.T_real]
+    pred = obs[: pb.T_real] + r * float(pb.data.unit)
     err = np.linalg.norm(pred - obs[: pb.T_real], axis=-1)[w]
     return float(np.sqrt(np.mean(err**2))) if err.size else float("nan")
 

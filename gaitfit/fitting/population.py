@@ -49,18 +49,25 @@ POP_SIGMA = 0.03
 def walk_leaves(traj3d, options=None) -> dict:
     """Fit a 3D walk with the analysis model; its flexible leaves (numpy, leaf units),
     the limb coefficients and rotation amplitudes (deg, for the record), the gait
-    period (s) and the RMS residual in torso units."""
+    period (s) and the RMS residual in torso units.
+
+    Every joint weighs alike here (``limb_weight_3d=1``, as in the 2D fits this prior
+    serves): the leaves describe real limbs as a fit that follows them reads them; the
+    3D fits' lower limb weight keeps the limbs' misfit off the torso lines, which the
+    prior's leaves are not (docs/conventions.md, "Limb weight in 3D")."""
+    import dataclasses
+
     from .driver import build_problem
-    from .problem import FitOptions
+    from .problem import FitOptions, plain_residuals
     from .solver import solve_robust
     from .start import to_jnp
 
-    opts = options or FitOptions()
+    opts = dataclasses.replace(options or FitOptions(), limb_weight_3d=1.0)
     pb = build_problem(traj3d.canonical(), options=opts)
     run = solve_robust(to_jnp(pb.starts[0]), pb.data, pb.prior, opts, opts.robust)
     th = {k: np.asarray(v) for k, v in run.theta.items()}
     w = np.asarray(pb.data.w)[: pb.T_real] > 0
-    r = run.residuals.reshape(np.asarray(pb.data.obs).shape)[: pb.T_real]
+    r = plain_residuals(run.residuals, pb.data).reshape(np.asarray(pb.data.obs).shape)[: pb.T_real]
     rms = float(np.sqrt(np.mean(np.sum(r**2, -1)[w])))
     out = {k: th[k].tolist() for k in POP_KEYS}
     out.update(

@@ -62,6 +62,10 @@ class FitOptions:
             deg); on real walkers it takes the torsion ratio from -20..-40 % to within
             15 % (``docs/video_validation.md``).
         population_exclude: walk names left out of that prior (leave-one-out checks).
+        limb_weight_3d: 3D fits: the weight of the elbows, wrists, knees and ankles
+            against the head, shoulders and hips (1), so that the limbs' misfit does not
+            move the shoulder and hip lines (:data:`gaitfit.fitting.start.LIMB_WEIGHT_3D`,
+            docs/conventions.md); 1.0: every joint alike.  2D fits weight every joint 1.
     """
 
     robust: bool = True
@@ -75,6 +79,7 @@ class FitOptions:
     atol: float = 1e-8
     population_prior: bool | str = "auto"
     population_exclude: tuple[str, ...] = ()
+    limb_weight_3d: float = 0.1
 
 
 @dataclass
@@ -251,6 +256,15 @@ class Prior(eqx.Module):
     pop_coef: dict | None = None
     #: multiplies the flexible leaves' mean-0 ridges (``objective.FLEX_RIDGES``)
     flex_scale: float = 1.0
+
+
+def plain_residuals(r, data: FitData) -> np.ndarray:
+    """Flat data residuals ``r`` (``(pred - obs) * w / unit``) with the joint weights
+    (:func:`gaitfit.fitting.start.joint_weights`) undone: torso units per coordinate, 0
+    where unobserved."""
+    w = np.repeat(np.asarray(data.w).reshape(-1), np.asarray(data.obs).shape[-1])
+    r = np.asarray(r, float).reshape(-1)
+    return np.where(w > 0, r / np.where(w > 0, w, 1.0), 0.0)
 
 
 def observed_joints(w) -> Joints:

@@ -31,7 +31,7 @@ from .normal import (
     reduced_normal_equations,
 )
 from .objective import prior_vectors, residuals, unrobust
-from .problem import FitData, FitOptions, Prior, joint_selection
+from .problem import FitData, FitOptions, Prior, joint_selection, plain_residuals
 
 __all__ = [
     "LAMBDA0",
@@ -331,13 +331,15 @@ def solve(theta0, data, prior, delta, opts: FitOptions) -> Solution:
 
 class Run(NamedTuple):
     """A finished start (numpy): ``theta``, total ``steps``, ``converged``, the plain
-    data residuals and the data-only ``J^T J``."""
+    data residuals, the data-only ``J^T J`` and the pseudo-Huber scale ``delta`` it was
+    formed with (0: plain least squares)."""
 
     theta: dict
     steps: int
     converged: bool
     residuals: np.ndarray
     H_data: np.ndarray
+    delta: float = 0.0
 
     @property
     def cost(self) -> float:
@@ -352,8 +354,10 @@ def solve_robust(theta0, data: FitData, prior: Prior, opts: FitOptions, robust: 
     sol = solve(theta0, data, prior, jnp.asarray(0.0), opts)
     steps_total = int(sol.steps)
     r = sol.residuals
+    delta = 0.0
     if robust:
-        rr = np.asarray(r)
+        # judged on the plain residuals (the 3D limb weight undone)
+        rr = plain_residuals(r, data)
         wmask = np.repeat(np.asarray(data.w).reshape(-1), data.obs.shape[-1]) > 0
         rv = rr[wmask]
         sig = 1.4826 * np.median(np.abs(rv - np.median(rv))) if rv.size else 0.0
@@ -367,4 +371,6 @@ def solve_robust(theta0, data: FitData, prior: Prior, opts: FitOptions, robust: 
             r = sol.residuals
             if opts.solver == "lm":
                 r = unrobust(np.asarray(r), delta)
-    return Run(sol.theta, steps_total, bool(sol.converged), np.asarray(r), np.asarray(sol.H_data))
+    return Run(
+        sol.theta, steps_total, bool(sol.converged), np.asarray(r), np.asarray(sol.H_data), delta
+    )

@@ -333,12 +333,40 @@ def _body_size(p) -> float:
     return L0
 
 
-def _fit_data(pos, valid, times, B, L0, R_align) -> FitData:
-    """The fit's data: observations (NaN -> 0 with weight 0), weights, times from 0,
-    the spline basis, the length unit and the alignment."""
+#: 3D fits: the weight of the limb joints (elbows, wrists, knees, ankles) against the
+#: head, shoulders and hips (1).  In 3D the indices are angles and widths of lines through
+#: observed points (the shoulder and hip lines); the limbs carry the gait's period and
+#: phase, but where the model misfits a real arm or leg, least squares moves the
+#: shoulders and hips, from which the limbs hang, to share that misfit: CMU 02_01's arms
+#: pulled its shoulder yaw from 1.03 to 0.67 deg (direct 1.04).  The pull scales as the
+#: weight squared (1 % at 0.1); at 0.3 the same walk read 0.82.  The HAC sandwich
+#: covariance (uncertainty.covariance) holds for any weights.  2D fits weight every joint
+#: 1: one view's depth is read from the limbs.  docs/conventions.md, "Limb weight in 3D".
+LIMB_WEIGHT_3D = FitOptions.limb_weight_3d
+_LIMBS = tuple(
+    _J[k]
+    for k in ("r_elbow", "l_elbow", "r_wrist", "l_wrist", "r_knee", "l_knee", "r_ankle", "l_ankle")
+)
+
+
+def joint_weights(n_joints: int, dim: int, limb_weight: float = LIMB_WEIGHT_3D) -> np.ndarray:
+    """(13,) per-joint weights of the data residuals: ``limb_weight`` on the limbs in
+    3D (:data:`LIMB_WEIGHT_3D`), else 1."""
+    if not (math.isfinite(limb_weight) and 0.0 < limb_weight <= 1.0):
+        raise GaitfitError(f"limb_weight_3d={limb_weight!r} must lie in (0, 1]")
+    w = np.ones(n_joints)
+    if dim == 3:
+        w[list(_LIMBS)] = limb_weight
+    return w
+
+
+def _fit_data(pos, valid, times, B, L0, R_align, limb_weight=LIMB_WEIGHT_3D) -> FitData:
+    """The fit's data: observations (NaN -> 0 with weight 0), weights
+    (:func:`joint_weights`), times from 0, the spline basis, the length unit and the
+    alignment."""
     return FitData(
         obs=np.where(valid[..., None], pos, 0.0),
-        w=valid.astype(float),
+        w=valid * joint_weights(pos.shape[1], pos.shape[-1], limb_weight),
         t=times - times[0],
         B=B,
         unit=L0,
@@ -471,7 +499,7 @@ def setup_3d(traj, joints, period_s, up, opts: FitOptions):
     theta["heading"] = hc
     theta["tilt"] = tilt0
     theta = with_flex(theta)  # 3D: the flexible torso (issue 13), zero = Table 2
-    data = _fit_data(pos, valid, times, B, L0, R_align)
+    data = _fit_data(pos, valid, times, B, L0, R_align, opts.limb_weight_3d)
     # phase relative to the shifted time origin
     theta["phase"] = (phase + times[0] / period) % 1.0
     return theta, data, diags, {"up": u, "L0": L0, "times": times}

@@ -31,7 +31,7 @@ from .forward import predict, walker_of
 from .lines import heading_wobble, line_amplitudes_and_grad
 from .normal import frame_scores
 from .objective import prior_vectors
-from .problem import FitData
+from .problem import FitData, plain_residuals
 
 __all__ = [
     "HAC_CYCLES",
@@ -62,7 +62,9 @@ def newey_west(S: np.ndarray, lags: int) -> np.ndarray:
     return om
 
 
-def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None, prior_h=None):
+def covariance(
+    th, data: FitData, Hd, r, T_real: int, dim: int, scores=None, prior_h=None, H_unit=None
+):
     """Covariance of the flat parameters from the data-only Gauss-Newton matrix ``Hd``
     and the plain residuals ``r``.  Returns ``(cov, flat, rho, sigma, active)``: the
     lag-1 autocorrelation ``rho`` (clipped to [0, 0.95]), the residual SD ``sigma``
@@ -92,6 +94,16 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None, pri
     trades them against the yaws and widths): data-only, their near-null directions
     swamped Cm and the torsion ratio (thesis walker 1.10-4.00 tracked at 30 deg: Cm
     stderr 0.05, torsion withheld), with the prior they carry the real walkers' spread.
+
+    ``H_unit`` (3D, limbs weighted ``lw`` < 1, :data:`~.start.LIMB_WEIGHT_3D`): the
+    data-only Gauss-Newton matrix at the same point with every joint weighted 1, ``Hd``
+    then at the fit's weights (both plain least squares).  Without ``scores`` the
+    covariance is then the sandwich of weighted least squares with one residual variance
+    per class, ``H^-1 (s_t^2 H_t + lw^4 s_l^2 H_l) H^-1`` (``H_l = (H_unit - Hd) /
+    (1 - lw^2)`` the limbs' unit-weight part, ``H_t = Hd - lw^2 H_l`` the rest, ``s^2``
+    from the plain residuals of each class), times the lag-1 inflation: ``s^2 H^-1``
+    holds only for weights proportional to the inverse residual SD (a thesis walker in
+    3D with 8 mm noise: 95 % intervals covered 0.82 with it).
     """
     flat = np.concatenate([np.asarray(th[k], float).reshape(-1) for k in sorted(th)])
     Hd = np.asarray(Hd)
@@ -129,6 +141,19 @@ def covariance(th, data: FitData, Hd, r, T_real: int, dim: int, scores=None, pri
     cov = np.zeros((Hd.shape[0], Hd.shape[0]))
     idx = np.where(active)[0]
     cov[np.ix_(idx, idx)] = inv * s2 * infl
+    wj = np.asarray(data.w)
+    lw = float(wj[(wj > 0) & (wj < 1)].max()) if np.any((wj > 0) & (wj < 1)) else 1.0
+    if H_unit is not None and lw < 1.0:
+        H_l = (np.asarray(H_unit) - Hd) / (1.0 - lw**2)
+        H_t = Hd - lw**2 * H_l
+        rp = plain_residuals(r, data)
+        cls = np.repeat(wj.reshape(-1), dim)
+        var = []
+        for m in (cls >= 1.0, (cls > 0) & (cls < 1.0)):
+            k = int(m.sum())
+            var.append(float(rp[m] @ rp[m]) / max(k * dof / n, 1.0) if k else 0.0)
+        meat = var[0] * H_t + lw**4 * var[1] * H_l
+        cov[np.ix_(idx, idx)] = inv @ meat[np.ix_(active, active)] @ inv * infl
     if scores is not None:
         t = np.asarray(data.t)
         dt = float(np.median(np.diff(t[:T_real]))) if T_real > 1 else 1.0
@@ -404,13 +429,21 @@ class Assessment(NamedTuple):
 
 
 def assess(
-    run, data: FitData, T_real: int, dim: int, hac: bool | None = None, prior=None
+    run,
+    data: FitData,
+    T_real: int,
+    dim: int,
+    hac: bool | None = None,
+    prior=None,
+    gauss_newton=None,
 ) -> Assessment:
     """Covariance, indices with stderr and the identifiability flags of a finished
     :class:`~.solver.Run`.  ``hac`` (default: for 3D data): the HAC covariance
     (:func:`covariance`); the 2D fits keep the inflated one.  ``prior``
     (:class:`~.problem.Prior`, 2D): the covariance is the posterior one (the priors'
-    information added; :func:`covariance`)."""
+    information added; :func:`covariance`).  ``gauss_newton`` (3D with the limbs
+    weighted below 1): ``weights -> H_data`` at the fit (plain least squares), for the
+    stderr floor's sandwich (:func:`covariance`'s ``H_unit``)."""
     hac = dim == 3 if hac is None else hac
     th, r, J = run.theta, run.residuals, run.H_data
     scores = _scores(jax.tree.map(jnp.asarray, th), data) if hac else None
@@ -437,7 +470,13 @@ def assess(
         # Newey-West over a few cycles is itself noisy and biased low (the scores sum to
         # ~0 at the optimum): each index's stderr is at least the lag-1 inflated one
         # (coverage, scripts/coverage.py: HAC alone 0.36-0.59 for the torsion ratio)
-        cov_i = covariance(th, data, J, r, T_real, dim)[0]
+        H_w = H_unit = None
+        wj = np.asarray(data.w)
+        if gauss_newton is not None and np.any((wj > 0) & (wj < 1)):
+            # the fit's own matrix where it was plain least squares (no robust refit)
+            H_w = np.asarray(J) if float(getattr(run, "delta", 0.0)) == 0.0 else gauss_newton(wj)
+            H_unit = gauss_newton((wj > 0).astype(float))
+        cov_i = covariance(th, data, J if H_w is None else H_w, r, T_real, dim, H_unit=H_unit)[0]
         se_all = np.maximum(se_all, np.sqrt(np.clip(np.diag(jac @ cov_i @ jac.T), 0, None)))
     # an index resting on a parameter that no fitted datum depends on (the shoulder yaw
     # when only the legs are fitted) keeps its start value: infinite stderr, not zero
@@ -461,8 +500,8 @@ def assess(
     # stderr leaves the ratio undefined; otherwise value +- stderr (issue 13 item 4: a
     # ratio of 0.24 +- 0.18 is information).  A weak hip yaw (not resolved from zero at
     # one stderr) leaves the ratio weakly determined, not undetermined: it is reported
-    # with its stderr and a warning (WeakRatio).  3D: 131_01, hip yaw 12.7 +- 17 deg (its
-    # stderr inflated by lag-1 r = 0.95).  2D: the hip yaw is judged with the view held
+    # with its stderr and a warning (WeakRatio).  3D: a 0.2 deg hip yaw under 40 mm noise
+    # (tests/fitting/test_fit.py; 131_01 read 12.7 +- 17 deg before the limb weight).  2D: the hip yaw is judged with the view held
     # (conditional stderr: an unknown azimuth scales both yaws alike, their image motion
     # ~ yaw * sin(azimuth), which leaves their ratio determined); CMU 35_01 at 60 deg,
     # torsion 1.10 +- 1.16 against 1.26 in 3D (docs/video_validation.md).  Near the side

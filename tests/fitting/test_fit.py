@@ -377,6 +377,27 @@ def test_uncertainty_is_calibrated():
         assert np.sqrt(np.mean(z_hz**2)) < 1.5, z_hz
 
 
+def test_a_weak_hip_yaw_in_3d_reports_the_ratio_and_says_so():
+    """A hip yaw of 0.2 deg under 40 mm of 3D noise: not resolved from zero, so the
+    torsion ratio (truth 6.5 / 0.2 = 32.5) is reported with its stderr and the
+    WeakRatio warning, not withheld (issue 13 item 4; docs/conventions.md, "A weak hip
+    yaw in 3D"); the yaw itself is covered by its stderr."""
+    import dataclasses
+
+    from gaitfit.fitting.diagnostics import WeakRatio
+
+    p0 = pattern("1.10-4.00", torso_length=500.0)
+    h = np.asarray(p0.hip_rotation_deg, float).copy()
+    h[1] = 0.2
+    p = dataclasses.replace(p0, hip_rotation_deg=h)
+    res = F.fit(_observe3d(p, fps=30, cycles=3, noise_mm=40.0, seed=3))
+    tr, hy = res.indices["torsion_ratio"], res.indices["hip_rotation_deg"]["y"]
+    assert tr["value"] is not None and np.isfinite(tr["stderr"]) and tr["stderr"] > 0
+    assert hy["stderr"] > hy["value"] > 0  # the premise: not resolved from zero
+    assert abs(hy["value"] - 0.2) < 2 * hy["stderr"]
+    assert any(isinstance(d, WeakRatio) for d in res.diagnostics)
+
+
 def _project(tr, az, noise_px, seed, el=0.0):
     cam = Camera(azimuth_deg=az, elevation_deg=el, scale=110.0, image_size=(640, 480))
     uv = np.asarray(project(cam, jnp.asarray(tr.positions)))

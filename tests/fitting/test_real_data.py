@@ -131,13 +131,18 @@ def test_hip_pitch_stable_when_cut(results, trimmed, rel):
 def test_withheld_hip_pitch_is_explained(results):
     # the 35_01 instability came from the near-degeneracy of hip pitch with body tilt and
     # thigh flexion under time-correlated misfit: the CMU fits say so in so many words
+    # (the variance-inflation rule, or, since the 3D limbs weigh 0.1 and pull less on
+    # the pelvis, 35_01's stderr of 8.7 deg alone)
     for rel in RD.FILES:
         r = results[rel]
         if r["hip_rotation_deg"]["z"]["value"] is None:
             assert _hip_pitch_withheld_with_reason(r), (rel, r["warnings"])
     for rel in ("cmu-mocap/02_01.c3d", "cmu-mocap/35_01.amc"):
         ws = results[rel]["warnings"]
-        assert any("hip pitch" in w and "variance inflation" in w for w in ws), (rel, ws)
+        assert results[rel]["hip_rotation_deg"]["z"]["value"] is None, rel
+        assert any(
+            "hip pitch" in w and ("variance inflation" in w or "not identifiable" in w) for w in ws
+        ), (rel, ws)
 
 
 def test_kinect_sex_table_does_not_over_claim(results):
