@@ -317,6 +317,7 @@ def label(
     votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
     labels, conf = _assign(votes, lengths, ids, n_frames)
     labels = _complete(labels, dets, ids, lengths, Tt, scale)
+    labels = _continuity_swaps(labels, dets, ids)
     conf = _vote_share(votes, labels, lengths)
     # left/right (orthographic views show a walker and its mirror image at -az alike)
     present = presence(labels, ids, n_frames)
@@ -545,6 +546,160 @@ def _complete(labels, dets, ids, lengths, model, scale, *, gate=0.6, min_len=3):
         out[k] = j
         present[tt, j] = True
     return out
+
+
+def _tracklet_paths(dets, ids) -> dict:
+    """``{tracklet id: (frames, (n, 2) positions px)}``."""
+    acc: dict[int, tuple[list, list]] = {}
+    for t, (d, i) in enumerate(zip(dets, ids, strict=True)):
+        for m, k in enumerate(i):
+            fr, xy = acc.setdefault(int(k), ([], []))
+            fr.append(t)
+            xy.append(d[m])
+    return {k: (np.asarray(f), np.asarray(x, float).reshape(-1, 2)) for k, (f, x) in acc.items()}
+
+
+def _end_velocity(f, x, at_end):
+    """Velocity (px per frame) over a tracklet's last (``at_end``) or first 3 frames."""
+    if len(f) < 2:
+        return np.zeros(2)
+    sl = slice(-3, None) if at_end else slice(0, 3)
+    ff, xx = f[sl].astype(float), x[sl]
+    return (xx[-1] - xx[0]) / max(ff[-1] - ff[0], 1.0)
+
+
+def _bridge(paths, own, k, max_gap):
+    """``(path, gap)``: where joint's other tracklets ``own`` break off before tracklet
+    ``k`` and resume after it (each within ``max_gap`` frames), the cubic Hermite curve
+    between those positions and velocities over ``k``'s frames, and the gap (frames);
+    ``None`` unless both sides are there."""
+    fr = paths[k][0]
+    t0, t1 = int(fr[0]), int(fr[-1])
+    before = after = None
+    for o in own:
+        f, x = paths[o]
+        if f[-1] < t0 and t0 - f[-1] <= max_gap and (before is None or f[-1] > before[0]):
+            before = (float(f[-1]), x[-1], _end_velocity(f, x, True))
+        if f[0] > t1 and f[0] - t1 <= max_gap and (after is None or f[0] < after[0]):
+            after = (float(f[0]), x[0], _end_velocity(f, x, False))
+    if before is None or after is None:
+        return None
+    (ta, xa, va), (tb, xb, vb) = before, after
+    h = tb - ta
+    u = ((fr - ta) / h)[:, None]
+    path = (
+        (2 * u**3 - 3 * u**2 + 1) * xa
+        + (u**3 - 2 * u**2 + u) * h * va
+        + (-2 * u**3 + 3 * u**2) * xb
+        + (u**3 - u**2) * h * vb
+    )
+    return path, h
+
+
+def _bridge_var(paths, own, h, n, noise_px):
+    """Mean squared error (px^2) of :func:`_bridge` over a gap of ``h`` frames for this
+    joint: measured on its own tracklets ``own`` by cutting ``n`` frames out of each long
+    enough one (up to 5 cuts each); where none is long enough, ``(a h^2 / 8)^2`` from
+    its median acceleration ``a`` (px per frame^2).  At least ``noise_px^2``."""
+    errs, accs = [], []
+    h = int(round(h))
+    for o in own:
+        f, x = paths[o]
+        if len(f) < 3 or np.any(np.diff(f) != 1):
+            continue
+        accs.append(np.linalg.norm(np.diff(x, 2, axis=0), axis=1))
+        room = len(f) - (h + 1) - 4  # 2 frames each side for the velocities
+        if room < 0:
+            continue
+        for s0 in np.unique(np.linspace(2, 2 + room, min(5, room + 1)).astype(int)):
+            fake = {
+                0: (f[s0 - 2 : s0], x[s0 - 2 : s0]),
+                1: (f[s0 + h - 1 : s0 + h + 1], x[s0 + h - 1 : s0 + h + 1]),
+            }
+            fake[2] = (f[s0 : s0 + h - 1][: max(n, 1)], x[s0 : s0 + h - 1][: max(n, 1)])
+            br = _bridge(fake, (0, 1), 2, h)
+            if br is not None:
+                errs.append(float(np.mean(np.sum((fake[2][1] - br[0]) ** 2, 1))))
+    if errs:
+        v = float(np.mean(errs))
+    elif accs:
+        v = (float(np.median(np.concatenate(accs))) * h * h / 8.0) ** 2
+    else:
+        return np.inf
+    return max(v, noise_px**2)
+
+
+def _continuity_swaps(
+    labels, dets, ids, *, min_len=3, max_gap=8, chi2=16.0, noise_px=0.5, max_rounds=20
+):
+    """Exchange the labels of two simultaneous tracklets where they continue each other's
+    joint's track much better than their own.
+
+    Where a wrist swings past a hip, the linker breaks both tracks and the template vote
+    of the short pieces between the breaks can go either way (CMU 39_10 at 30 deg: the
+    left wrist and the right hip exchanged in two pairs of 7-9 frames, labels 95.6 %
+    right, Cm -0.049).  For a pair of labelled tracklets overlapping in at least half the
+    shorter's frames, a joint whose track breaks off before the pair and resumes after it
+    (within ``max_gap`` frames) predicts the path over each of the two (:func:`_bridge`),
+    with the squared error that bridging a gap of that length has on the joint's own
+    track (:func:`_bridge_var`: a hip's slow track predicts sharply, a wrist's loosely).
+    Summed over the joints that can judge, as chi^2, the labels are exchanged when the
+    exchange lowers it by more than ``chi2`` and to under half, and no frame would then
+    hold a joint twice; the best pair first, one per round, the evidence then read
+    again.  A whole-video exchange has no neighbours to judge by and is left alone."""
+    paths = _tracklet_paths(dets, ids)
+    out = dict(labels)
+    ks = sorted(k for k in out if len(paths[k][0]) >= min_len)
+    pairs = []
+    for ai, a in enumerate(ks):
+        fa = paths[a][0]
+        for b in ks[ai + 1 :]:
+            fb = paths[b][0]
+            if len(np.intersect1d(fa, fb)) >= 0.5 * min(len(fa), len(fb)):
+                pairs.append((a, b))
+    for _ in range(max_rounds):  # one exchange per round, the evidence then re-read
+        best = None
+        for a, b in pairs:
+            gain = _exchange_gain(paths, out, a, b, max_gap, noise_px)
+            if gain is not None and gain[0] - gain[1] > chi2 and gain[1] < 0.5 * gain[0]:
+                if best is None or gain[1] - gain[0] < best[0]:
+                    best = (gain[1] - gain[0], a, b)
+        if best is None:
+            break
+        _, a, b = best
+        out[a], out[b] = out[b], out[a]
+    return out
+
+
+def _exchange_gain(paths, labels, a, b, max_gap, noise_px):
+    """``(chi2 kept, chi2 exchanged)`` of tracklets ``a`` and ``b``'s labels, from the
+    joints' tracks on both sides (:func:`_continuity_swaps`); ``None`` where no joint can
+    judge, the labels are alike, or the exchange would put a joint twice in a frame."""
+    ja, jb = labels[a], labels[b]
+    if ja == jb:
+        return None
+    fa, fb = paths[a][0], paths[b][0]
+    own = {
+        ja: [o for o, j in labels.items() if j == ja and o != a],
+        jb: [o for o, j in labels.items() if j == jb and o != b],
+    }
+    if any(np.intersect1d(paths[o][0], fa).size for o in own[jb]) or any(
+        np.intersect1d(paths[o][0], fb).size for o in own[ja]
+    ):
+        return None
+    keep = swap = 0.0
+    judged = False
+    for j, mine, other in ((ja, a, b), (jb, b, a)):
+        pm = _bridge(paths, own[j], mine, max_gap)
+        po = _bridge(paths, own[j], other, max_gap)
+        if pm is None or po is None:
+            continue
+        for (path, h), k, kept in ((pm, mine, True), (po, other, False)):
+            x = paths[k][1]
+            c = float(np.sum((x - path) ** 2)) / _bridge_var(paths, own[j], h, len(x), noise_px)
+            keep, swap = (keep + c, swap) if kept else (keep, swap + c)
+        judged = True
+    return (keep, swap) if judged and np.isfinite(keep) and np.isfinite(swap) else None
 
 
 def _assign(votes, lengths, ids, n_frames):
