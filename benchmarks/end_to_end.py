@@ -1,10 +1,12 @@
 """Video end to end (decode, track, fit) on one core: seconds per 100 frames (issue 14:
 at most 1 s per 100 frames after compilation).
 
-Videos (lossless FFV1, 640x480, noise 3, depth occlusion, 30 fps) rendered by
+Videos (640x480, noise 3, depth occlusion, 30 fps) rendered by
 ``gaitfit.video.render.render_video``: the thesis walker 1.10-4.00 at 45 deg (3 cycles,
 105 frames) and, when ``shared/data/external`` is there, the real CMU walk 16_58 at 45
-deg (every 4th frame of 120 Hz: 86 frames).  The process is pinned to one core
+deg (every 4th frame of 120 Hz: 86 frames); each as lossless FFV1 (``.mkv``, what
+``gaitfit render`` writes: its decoder takes 0.5-0.6 s per 100 noisy frames on one core)
+and as MPEG-4 part 2 (``.mp4``, ``mp4v``: lossy, as a camera's file is; 0.03 s).  The process is pinned to one core
 (``os.sched_setaffinity``; XLA and OpenMP to one thread).  Per video: the first
 ``analyze_path`` (compilation, or loading the persistent compilation cache: reported
 apart), then ``--repeat`` warm runs of each stage: decode alone
@@ -58,9 +60,12 @@ def _videos(tmp: Path):
         )
     vids = {}
     for i, (name, t) in enumerate(out.items()):
-        v = tmp / f"walk{i}.mkv"
-        render_video(t, cam, v, noise=3.0, seed=0, occlusion="depth")
-        vids[name] = (v, t.n_frames)
+        # lossless FFV1 (what gaitfit render writes), and the same frames as MPEG-4 part 2
+        # (mp4v, lossy, as a camera's file is compressed): the decoder's share differs 10x
+        for suffix, label in ((".mkv", ""), (".mp4", ", mp4v")):
+            v = tmp / f"walk{i}{suffix}"
+            render_video(t, cam, v, noise=3.0, seed=0, occlusion="depth")
+            vids[name + label] = (v, t.n_frames)
     return vids
 
 
@@ -135,18 +140,18 @@ def main(argv=None):
     if not a.json:
         print("== video end to end, one core, seconds per 100 frames (warm, median)")
         print(
-            f"{'video':28s} {'frames':>6s} {'decode':>7s} {'track':>7s} {'fit':>7s} "
+            f"{'video':34s} {'frames':>6s} {'decode':>7s} {'track':>7s} {'fit':>7s} "
             f"{'total':>7s} {'compile s':>9s}"
         )
         for name, r in res.items():
             print(
-                f"{name:28s} {r['frames']:6d} {r['decode_s_per_100']:7.3f} "
+                f"{name:34s} {r['frames']:6d} {r['decode_s_per_100']:7.3f} "
                 f"{r['track_s_per_100']:7.3f} {r['fit_s_per_100']:7.3f} "
                 f"{r['end_to_end_s_per_100']:7.3f} {r['compile_s']:9.1f}"
             )
             c = r["cpu_s_per_100"]
             print(
-                f"{'  (CPU time of this process)':28s} {'':6s} {c['decode']:7.3f} "
+                f"{'  (CPU time of this process)':34s} {'':6s} {c['decode']:7.3f} "
                 f"{c['track']:7.3f} {c['fit']:7.3f} {c['end_to_end']:7.3f}"
             )
         print("(track includes decode; total = analyze_path: decode + track + fit; target <= 1)")
