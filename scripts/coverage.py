@@ -115,7 +115,11 @@ def summarise(trials: dict) -> dict:
             "n": int(ok.sum()),
             "withheld": int((~ok).sum()),
             "coverage": float(np.mean(np.abs(z) <= 1.0)) if ok.any() else float("nan"),
-            "median_rel_err": float(np.median(np.abs(v[ok] - t[ok]) / np.abs(t[ok]))),
+            "median_rel_err": (
+                float(np.median(np.abs(v[ok] - t[ok]) / np.abs(t[ok])))
+                if ok.any()
+                else float("nan")
+            ),
             "z_median": float(np.median(z)) if ok.any() else float("nan"),
             "z_sd": float(np.std(z)) if ok.any() else float("nan"),
         }
