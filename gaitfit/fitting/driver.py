@@ -230,8 +230,13 @@ def _population_refit(run: Run, pb: Problem, opts: FitOptions) -> tuple[Run, Pro
 
 
 #: the thesis model's residual lag-1 autocorrelation above which a 2D fit tries the
-#: flexible model (the :class:`~.diagnostics.CorrelatedResiduals` threshold)
-RHO_FLEXIBLE = 0.5
+#: flexible model.  Thesis walkers leave white residuals (r 0.0 through the tracker),
+#: real walks 0.67-0.95; realistic synthetic walkers projected at 30 fps with 1 px noise
+#: 0.17-0.43, where the misfit is half hidden by the noise: at the former 0.5 (the
+#: :class:`~.diagnostics.CorrelatedResiduals` threshold) they kept the thesis model and
+#: its biased yaws (torsion ratio error 12.8 % at 45 deg, covered 0.40 by +-1 se; at 0.1:
+#: 4.9 %, 0.53; docs/video_validation.md)
+RHO_FLEXIBLE = 0.1
 
 
 def _lag1(run: Run, pb: Problem) -> float:
@@ -249,8 +254,8 @@ def flexible_wins(thesis: Run, flexible: Run, pb: Problem) -> bool:
     """Whether the flexible analysis model (population prior) is kept for a 2D image.
 
     Two tests, both needed: the thesis model's residuals are correlated in time (lag-1
-    r > 0.5, the :class:`~.diagnostics.CorrelatedResiduals` threshold: the model does
-    not follow the walker), and the flexible model's data misfit is lower by more than
+    r > :data:`RHO_FLEXIBLE`: the model does not follow the walker), and the flexible
+    model's data misfit is lower by more than
     its extra leaves cost (Akaike: ``n log(RSS_flex / RSS_thesis) + 2 p_extra < 0``).
     Measured (``docs/video_validation.md``): thesis walkers through the tracker leave
     white residuals (r 0.0; the flexible model's RSS 0.96-0.99 of the thesis model's),
