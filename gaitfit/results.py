@@ -156,11 +156,17 @@ def warning_text(d: dg.Diagnostic) -> str:
             "reported as null"
         )
     if isinstance(d, dg.DegenerateView):
+        widths = (
+            "; the shoulder and hip widths lie along the line of sight too: Cm and the "
+            "shoulder/hip size ratio withheld (null)"
+            if d.view == "side view"
+            else ""
+        )
         return (
             f"near the {d.view} (camera azimuth {d.azimuth:.1f} deg): shoulder and hip yaw move the "
             "joints along the line of sight and enter the image only at second order; "
-            "torsion ratio, yaw amplitudes and Cutting torsion withheld (null). Film from "
-            "30-60 deg off the walking direction to measure them"
+            f"torsion ratio, yaw amplitudes and Cutting torsion withheld (null){widths}. Film "
+            "from 30-60 deg off the walking direction to measure them"
         )
     raise TypeError(f"not a gaitfit diagnostic: {d!r}")
 

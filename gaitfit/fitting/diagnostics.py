@@ -155,7 +155,9 @@ class DegenerateView(Diagnostic):
     """2D: the camera looks at the walker from near the side (``view == "side view"``)
     or the front/back (``"front view"``) at ``azimuth`` deg, where shoulder and hip yaw
     move the joints along the line of sight and enter the image only at second order:
-    the torsion ratio, the yaw amplitudes and Cutting's index are reported as null."""
+    the torsion ratio, the yaw amplitudes and Cutting's index are reported as null; at
+    the side view Cm and the shoulder/hip size ratio too (the widths lie along the line
+    of sight)."""
 
     view: str
     azimuth: float

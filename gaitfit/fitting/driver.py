@@ -450,7 +450,11 @@ def _rms(run: Run, pb: Problem) -> float:
 def _degenerate(az: float, indices: dict, diags: list) -> tuple[dict, list]:
     """Near the side or front view (:func:`degenerate_view`) the torsion ratio, the
     yaw amplitudes and Cutting's index (which rests on them) are withheld, with the
-    confound named (:class:`~.diagnostics.DegenerateView`)."""
+    confound named (:class:`~.diagnostics.DegenerateView`); near the side view also Cm
+    and the shoulder/hip size ratio, whose widths then lie along the line of sight.
+    (The thesis model's own stderr test withheld those there; the flexible model's
+    posterior stderr, held by the population prior, did not: realistic walkers at 0 and
+    180 deg read Cm 6 % off, covered by +-1 se in 2 of 14; scripts/coverage.py.)"""
     view = degenerate_view(az)
     if view is None:
         return indices, diags
@@ -458,6 +462,9 @@ def _degenerate(az: float, indices: dict, diags: list) -> tuple[dict, list]:
     out = dict(indices)
     out["torsion_ratio"] = null
     out["cutting_torsion_deg"] = null
+    if view == "side view":
+        out["cm"] = null
+        out["shoulder_hip_ratio"] = null
     for part in ("shoulder_rotation_deg", "hip_rotation_deg"):
         out[part] = {**indices[part], "y": null}
     # the torsion-ratio / yaw nulls are now explained by the view

@@ -143,3 +143,27 @@ def test_a_view_on_the_degenerate_boundary_does_not_flip_with_rounding():
             assert degenerate_view(edge + eps) is None, edge + eps
     assert degenerate_view(90.0 - FRONT_VIEW_DEG + 1e-3) == "front view"
     assert degenerate_view(SIDE_VIEW_DEG - 1e-3) == "side view"
+
+
+@pytest.mark.parametrize("az", [0.0, 180.0])
+def test_a_realistic_walker_from_the_side_withholds_its_widths(az):
+    """At the side view the shoulder and hip widths lie along the line of sight. A
+    realistic walker (``gaitfit.model.realistic``: the flexible 2D model is chosen) read
+    Cm 6 % off there with a posterior stderr held by the population prior, covered in 2
+    of 14 (scripts/coverage.py); Cm and the size ratio are now withheld with the view
+    named, as the thesis model's own stderr test withheld them."""
+    from gaitfit.model.realistic import random_walker, realistic_trajectory
+    from gaitfit.results import warning_texts
+    from gaitfit.video.render import render_truth
+
+    rng = np.random.default_rng(0)
+    t3 = realistic_trajectory(random_walker(rng), fps=30.0, duration_s=4.5)
+    img = render_truth(t3, Camera(azimuth_deg=az, image_size=(640, 480)))
+    pos = np.asarray(img.positions, float) + rng.normal(scale=1.0, size=img.positions.shape)
+    obs = Trajectory(positions=pos, times=t3.times, fps=30.0, units="px", coords="image")
+    res = fit(obs, azimuth_deg=az, elevation_deg=0.0)
+    assert res.indices["cm"]["value"] is None
+    assert res.indices["shoulder_hip_ratio"]["value"] is None
+    assert res.indices["torsion_ratio"]["value"] is None
+    texts = [t for t in warning_texts(res) if "near the side view" in t]
+    assert len(texts) == 1 and "Cm and the shoulder/hip size ratio withheld" in texts[0]
