@@ -24,7 +24,7 @@ from .forward import FLEX_KEYS, with_flex
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
 from .problem import FitData, FitOptions, FitResult, Prior, plain_residuals
-from .solver import Run, solve_robust
+from .solver import Run, lm, solve_robust
 from .start import pad_data, pad_theta, setup_2d, setup_3d, starts_2d, to_jnp
 from .uncertainty import assess
 from .window import drop_spikes, steady_window
@@ -423,15 +423,11 @@ def _gauss_newton(run: Run, pb: Problem):
     """``weights (T, 13) -> H_data``: the data-only Gauss-Newton matrix at the fitted
     parameters for other joint weights (plain least squares): one zero step of the
     compiled LM on the same shapes (no new compile)."""
-    from .solver import lm
-    from .start import to_jnp
-
-    theta = to_jnp(run.theta)
 
     def gn(w):
         data = eqx.tree_at(lambda d: d.w, pb.data, jnp.asarray(w, dtype=pb.data.obs.dtype))
-        one = np.asarray(1)
-        sol = lm(theta, data, pb.prior, jnp.asarray(0.0), one, np.asarray(1e-8), np.asarray(1e-8))
+        one, tol = np.asarray(1), np.asarray(1e-8)
+        sol = lm(to_jnp(run.theta), data, pb.prior, jnp.asarray(0.0), one, tol, tol)
         return np.asarray(sol.H_data)
 
     return gn

@@ -658,9 +658,12 @@ def _continuity_swaps(
             if len(np.intersect1d(fa, fb)) >= 0.5 * min(len(fa), len(fb)):
                 pairs.append((a, b))
     for _ in range(max_rounds):  # one exchange per round, the evidence then re-read
+        by_joint: dict[int, list] = {}
+        for k, j in out.items():
+            by_joint.setdefault(j, []).append(k)
         best = None
         for a, b in pairs:
-            gain = _exchange_gain(paths, out, a, b, max_gap, noise_px)
+            gain = _exchange_gain(paths, out, by_joint, a, b, max_gap, noise_px)
             if gain is not None and gain[0] - gain[1] > chi2 and gain[1] < 0.5 * gain[0]:
                 if best is None or gain[1] - gain[0] < best[0]:
                     best = (gain[1] - gain[0], a, b)
@@ -671,18 +674,16 @@ def _continuity_swaps(
     return out
 
 
-def _exchange_gain(paths, labels, a, b, max_gap, noise_px):
+def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px):
     """``(chi2 kept, chi2 exchanged)`` of tracklets ``a`` and ``b``'s labels, from the
-    joints' tracks on both sides (:func:`_continuity_swaps`); ``None`` where no joint can
-    judge, the labels are alike, or the exchange would put a joint twice in a frame."""
+    joints' tracks on both sides (:func:`_continuity_swaps`; ``by_joint``: joint ->
+    its tracklets); ``None`` where no joint can judge, the labels are alike, or the
+    exchange would put a joint twice in a frame."""
     ja, jb = labels[a], labels[b]
     if ja == jb:
         return None
     fa, fb = paths[a][0], paths[b][0]
-    own = {
-        ja: [o for o, j in labels.items() if j == ja and o != a],
-        jb: [o for o, j in labels.items() if j == jb and o != b],
-    }
+    own = {ja: [o for o in by_joint[ja] if o != a], jb: [o for o in by_joint[jb] if o != b]}
     if any(np.intersect1d(paths[o][0], fa).size for o in own[jb]) or any(
         np.intersect1d(paths[o][0], fb).size for o in own[ja]
     ):
