@@ -3,13 +3,15 @@
 One module per stage: :mod:`~gaitfit.video.render` (trajectory -> frames with truth),
 :mod:`~gaitfit.video.frames` (decode / encode), :mod:`~gaitfit.video.detect` (dot
 centres), :mod:`~gaitfit.video.link` (tracklets), :mod:`~gaitfit.video.template` and
-:mod:`~gaitfit.video.label` (joint labels), :mod:`~gaitfit.video.sides` (left or right), :mod:`~gaitfit.video.track` (the chain).
+:mod:`~gaitfit.video.label` (joint labels), :mod:`~gaitfit.video.sides` (left or right),
+:mod:`~gaitfit.video.heading` (front or back quarter), :mod:`~gaitfit.video.track` (the chain).
 Image coordinates: ``[x, y]`` px, x right, y down, centre of the top-left pixel (0, 0).
 """
 
 from .detect import detect as detect
 from .frames import read_frames as read_frames
 from .frames import write_video as write_video
+from .heading import loop_direction_test as loop_direction_test
 from .label import Labelling as Labelling
 from .label import label as label
 from .label import label_detections as label_detections
@@ -48,6 +50,7 @@ __all__ = [
     "label_detections",
     "label_tracks",
     "link",
+    "loop_direction_test",
     "placement",
     "read_frames",
     "render_frames",

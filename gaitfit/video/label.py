@@ -8,7 +8,11 @@ frame rate a cycle of 0.5-3 s), scale and per-frame translation.  Each frame's d
 assigned to template joints and each tracklet takes the label most of its frames vote
 for; tracklets sharing a label never overlap in time (gap closing across occlusions).
 Tracklets the vote left out go to joints left empty in their frames (nearest within
-0.6 torso).  Left and right are then settled by :mod:`gaitfit.video.sides`.
+0.6 torso); two simultaneous tracklets are exchanged where the pair holds more votes
+the other way round, or where each continues the other's joint's track (short pieces).
+The front or back quarter (``az`` or ``180 - az``) goes to the cheaper rhythm unless
+the feet's loop runs the other way (:mod:`gaitfit.video.heading`); left and right are
+then settled by :mod:`gaitfit.video.sides`.
 Stray detections are labelled against a periodic model fitted to the labelled ones
 (:func:`label_detections`).
 """
@@ -22,7 +26,8 @@ from scipy.optimize import linear_sum_assignment
 
 from ..core.trajectory import JOINTS
 from ..errors import GaitfitError
-from .sides import LeftRight, decide_left_right, presence
+from .heading import loop_direction_test, template_loop_area
+from .sides import ALPHA, LeftRight, decide_left_right, presence
 from .template import KINDS, MIRROR, NPH, adapt_template, template2d, template3d
 
 __all__ = ["Labelling", "label", "label_tracks", "label_detections"]
@@ -41,6 +46,11 @@ class Labelling(NamedTuple):
         phase: ``(frames,)`` smoothed gait phase (cycles).
         scale: px per torso unit.
         left_right: the :class:`LeftRight` decision (after it was applied).
+        heading: what chose between the front and the back quarter (``az`` or ``180 -
+            az``): ``"rhythm"`` (the cheaper template rhythm) or ``"ankle loop"`` (the
+            feet's loop ran the other way round, :mod:`gaitfit.video.heading`).
+        heading_p: two-sided p of the ankle-loop test at the view first chosen (1: too
+            few cycles to test).
     """
 
     labels: dict
@@ -51,6 +61,8 @@ class Labelling(NamedTuple):
     phase: np.ndarray
     scale: float
     left_right: LeftRight
+    heading: str = "rhythm"
+    heading_p: float = 1.0
 
 
 def _masked_median(v, w):
@@ -308,16 +320,37 @@ def label(
     ph = {}  # the periodogram's matrices, shared by the two views
     phi0, f, cost = _fit_rhythm(D[good] / scale, M[good], tt[good], az, t3, prange, ph)
     # a walker centred in the image looks alike from the front and the back quarter
-    # (az, 180 - az) in any one frame; only the rhythm (phase moving forward) differs:
-    # the cheaper rhythm wins
+    # (az, 180 - az) in any one frame; only the motion differs: the cheaper rhythm
+    # (phase moving forward) wins, and the feet's loop below can overrule it
     back = (180.0 - az) % 360.0
     p2, f2, c2 = _fit_rhythm(D[good] / scale, M[good], tt[good], back, t3, prange, ph)
-    if c2 < cost:
-        az, phi0, f = back, p2, f2
-    votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
-    labels, conf = _assign(votes, lengths, ids, n_frames)
-    labels = _complete(labels, dets, ids, lengths, Tt, scale)
-    labels = _continuity_swaps(labels, dets, ids)
+    quarters = sorted([(cost, az, phi0, f), (c2, back, p2, f2)], key=lambda q: q[0])
+
+    def labelled(az, phi0, f):
+        votes, Tt, phase = _vote(dets, ids, nid, scale, az, phi0, f, t3)
+        labels, _ = _assign(votes, lengths, ids, n_frames)
+        labels = _complete(labels, dets, ids, lengths, Tt, scale)
+        labels = _vote_exchanges(labels, votes, ids)
+        labels = _continuity_swaps(
+            labels,
+            dets,
+            ids,
+            max_len=_BRIDGE_CYCLES / f,
+            max_gap=max(8, int(round(_GAP_CYCLES / f))),
+        )
+        return votes, Tt, phase, labels
+
+    (c1, az, phi0, f), other = quarters
+    votes, Tt, phase, labels = labelled(az, phi0, f)
+    # the feet's loop runs the other way round than the template's at this view: the
+    # walker goes the other way (the other quarter), unless its rhythm costs clearly more
+    loop, p_loop = loop_direction_test(_positions(labels, dets, ids), 1.0 / f)
+    heading = "rhythm"
+    if p_loop < ALPHA and loop * template_loop_area(template2d(az, t3)) < 0:
+        if other[0] <= _QUARTER_MARGIN * c1:
+            _, az, phi0, f = other
+            votes, Tt, phase, labels = labelled(az, phi0, f)
+            heading = "ankle loop"
     conf = _vote_share(votes, labels, lengths)
     # left/right (orthographic views show a walker and its mirror image at -az alike)
     present = presence(labels, ids, n_frames)
@@ -338,7 +371,37 @@ def label(
         phase=phase,
         scale=scale,
         left_right=lr,
+        heading=heading,
+        heading_p=p_loop,
     )
+
+
+#: Longest tracklet (gait cycles) that :func:`_continuity_swaps` judges by bridging.
+_BRIDGE_CYCLES = 0.4
+#: Longest break (gait cycles; at least 8 frames) a joint's track may have on either
+#: side of the judged pieces: 8 frames at 30 fps, ~30 at 120 Hz, where a crossing
+#: leaves 1-6 frame scraps between the pieces (CMU 39_10 at 30 deg)
+_GAP_CYCLES = 0.25
+
+#: The ankle loop moves the view to the other quarter only where that quarter's rhythm
+#: costs at most this much more (08_02 at 30 deg, depth occlusion: 1 % more).
+_QUARTER_MARGIN = 1.1
+
+
+def _positions(labels, dets, ids) -> np.ndarray:
+    """``(frames, 13, 2)`` image joints (px) of the labelled tracklets, NaN elsewhere."""
+    P = np.full((len(dets), 13, 2), np.nan)
+    if not labels:
+        return P
+    nid = max(max(labels) + 1, max((int(i.max()) + 1 for i in ids if len(i)), default=0))
+    lut = np.full(nid, -1)
+    for k, j in labels.items():
+        lut[k] = j
+    for t, (d, i) in enumerate(zip(dets, ids, strict=True)):
+        if len(i):
+            j = lut[i]
+            P[t, j[j >= 0]] = d[j >= 0]
+    return P
 
 
 def _extent(t3) -> float:
@@ -630,7 +693,16 @@ def _bridge_var(paths, own, h, n, noise_px):
 
 
 def _continuity_swaps(
-    labels, dets, ids, *, min_len=3, max_gap=8, chi2=16.0, noise_px=0.5, max_rounds=20
+    labels,
+    dets,
+    ids,
+    *,
+    min_len=3,
+    max_len=None,
+    max_gap=8,
+    chi2=16.0,
+    noise_px=0.5,
+    max_rounds=20,
 ):
     """Exchange the labels of two simultaneous tracklets where they continue each other's
     joint's track much better than their own.
@@ -645,11 +717,27 @@ def _continuity_swaps(
     track (:func:`_bridge_var`: a hip's slow track predicts sharply, a wrist's loosely).
     Summed over the joints that can judge, as chi^2, the labels are exchanged when the
     exchange lowers it by more than ``chi2`` and to under half, and no frame would then
-    hold a joint twice; the best pair first, one per round, the evidence then read
-    again.  A whole-video exchange has no neighbours to judge by and is left alone."""
+    hold a joint twice: a tracklet the exchange would clash with takes the other label
+    where that clashes with nothing (a crossing's pieces may be 3 for 2 joints), else,
+    a scrap of under a quarter of the shorter piece's frames, loses its label (at 120
+    Hz a crossing leaves 1-6 frame scraps beside the pieces), else forbids the
+    exchange; the best pair first, one per round, the evidence then read again.  A
+    whole-video exchange has no neighbours to judge by and is left alone.  ``max_gap``
+    (frames): :func:`label` passes 0.25 cycle, at least 8.
+
+    ``max_len``: only pieces spanning at most this many frames are judged (default: any).
+    A cubic bridge predicts a joint over a fraction of a gait cycle, and its misfit is
+    one smooth error, not one per frame: over a whole cycle (CMU 08_02 at 30 deg, 120 Hz:
+    two knee tracklets of 116-124 frames between crossings) the chi^2 of 124 frames
+    exchanged two rightly voted knees.  :func:`label` passes 0.4 cycle."""
     paths = _tracklet_paths(dets, ids)
     out = dict(labels)
-    ks = sorted(k for k in out if len(paths[k][0]) >= min_len)
+
+    def judged(k):
+        f = paths[k][0]
+        return len(f) >= min_len and (max_len is None or f[-1] - f[0] + 1 <= max_len)
+
+    ks = sorted(k for k in out if judged(k))
     pairs = []
     for ai, a in enumerate(ks):
         fa = paths[a][0]
@@ -663,31 +751,54 @@ def _continuity_swaps(
             by_joint.setdefault(j, []).append(k)
         best = None
         for a, b in pairs:
+            if a not in out or b not in out:  # a scrap unlabelled by an exchange
+                continue
             gain = _exchange_gain(paths, out, by_joint, a, b, max_gap, noise_px)
             if gain is not None and gain[0] - gain[1] > chi2 and gain[1] < 0.5 * gain[0]:
                 if best is None or gain[1] - gain[0] < best[0]:
-                    best = (gain[1] - gain[0], a, b)
+                    best = (gain[1] - gain[0], a, b, gain[2], gain[3])
         if best is None:
             break
-        _, a, b = best
+        _, a, b, follow, scraps = best
         out[a], out[b] = out[b], out[a]
+        out.update(follow)
+        for o in scraps:
+            del out[o]
     return out
 
 
 def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px):
-    """``(chi2 kept, chi2 exchanged)`` of tracklets ``a`` and ``b``'s labels, from the
-    joints' tracks on both sides (:func:`_continuity_swaps`; ``by_joint``: joint ->
-    its tracklets); ``None`` where no joint can judge, the labels are alike, or the
-    exchange would put a joint twice in a frame."""
+    """``(chi2 kept, chi2 exchanged, follow, scraps)`` of tracklets ``a`` and ``b``'s
+    labels, from the joints' tracks on both sides (:func:`_continuity_swaps`;
+    ``by_joint``: joint -> its tracklets; ``follow``: ``{tracklet: label}`` of those
+    that take the other label with the exchange, ``scraps``: short ones that lose
+    theirs); ``None`` where no joint can judge, the labels are alike, or the exchange
+    would put a joint twice in a frame beside a longer tracklet."""
     ja, jb = labels[a], labels[b]
     if ja == jb:
         return None
     fa, fb = paths[a][0], paths[b][0]
     own = {ja: [o for o in by_joint[ja] if o != a], jb: [o for o in by_joint[jb] if o != b]}
-    if any(np.intersect1d(paths[o][0], fa).size for o in own[jb]) or any(
-        np.intersect1d(paths[o][0], fb).size for o in own[ja]
-    ):
-        return None
+    # a tracklet that would then share a frame with its joint's new piece follows the
+    # exchange (takes the other label) where that clashes with nothing (the crossing's
+    # first piece of a pair: 3 tracklets for 2 joints); else a scrap of a few frames
+    # (under a quarter of the shorter piece) loses its label; anything longer forbids it
+    minor = 0.25 * min(fa.size, fb.size)
+    follow, scraps = {}, []
+    for j, new, piece in ((jb, ja, fa), (ja, jb, fb)):
+        for o in own[j]:
+            fo = paths[o][0]
+            if not np.intersect1d(fo, piece).size:
+                continue
+            holders = [q for q in own[new] if q not in follow] + [a if new == jb else b]
+            if not any(np.intersect1d(paths[q][0], fo).size for q in holders if q != o):
+                follow[o] = new
+            elif fo.size < minor:
+                scraps.append(o)
+            else:
+                return None
+    clash = set(follow) | set(scraps)
+    own = {j: [o for o in v if o not in clash] for j, v in own.items()}
     keep = swap = 0.0
     judged = False
     for j, mine, other in ((ja, a, b), (jb, b, a)):
@@ -700,7 +811,9 @@ def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px):
             c = float(np.sum((x - path) ** 2)) / _bridge_var(paths, own[j], h, len(x), noise_px)
             keep, swap = (keep + c, swap) if kept else (keep, swap + c)
         judged = True
-    return (keep, swap) if judged and np.isfinite(keep) and np.isfinite(swap) else None
+    if not (judged and np.isfinite(keep) and np.isfinite(swap)):
+        return None
+    return keep, swap, follow, scraps
 
 
 def _assign(votes, lengths, ids, n_frames):
@@ -731,6 +844,57 @@ def _assign(votes, lengths, ids, n_frames):
         occ[fr, j] = True
         labels[int(k)] = int(j)
     return labels, _vote_share(votes, labels, lengths)
+
+
+def _vote_exchanges(labels, votes, ids, *, max_rounds=50):
+    """Exchange the labels of two simultaneous tracklets where that gives the two more
+    template votes in all.
+
+    :func:`_assign` is greedy: the tracklet with the most votes for a joint takes it,
+    and a rival that voted less for it goes elsewhere (:func:`_complete`), although
+    the pair may hold more votes the other way round.  CMU 35_01 at 45 deg (depth
+    occlusion, 30 fps): the right wrist (90 frames, 39 votes wrist / 51 hip) took the
+    hip, the hip (88 frames, 35 hip / 21 wrist) was left the wrist: 72 votes against
+    74 for the right labels.  Pairs overlapping in at least half the shorter's frames
+    are exchanged, the largest gain first, where no frame would then hold a joint
+    twice; until no exchange gains."""
+    out = dict(labels)
+    frames = {}
+    for t, i in enumerate(ids):
+        for k in i:
+            k = int(k)
+            if k in out:
+                frames.setdefault(k, []).append(t)
+    fr = {k: np.asarray(v) for k, v in frames.items()}
+    ks = sorted(fr)
+    pairs = [
+        (a, b)
+        for ai, a in enumerate(ks)
+        for b in ks[ai + 1 :]
+        if np.intersect1d(fr[a], fr[b]).size >= 0.5 * min(fr[a].size, fr[b].size)
+    ]
+    for _ in range(max_rounds):
+        by_joint: dict[int, list] = {}
+        for k, j in out.items():
+            by_joint.setdefault(j, []).append(k)
+        best = None
+        for a, b in pairs:
+            ja, jb = out[a], out[b]
+            if ja == jb:
+                continue
+            gain = votes[a, jb] + votes[b, ja] - votes[a, ja] - votes[b, jb]
+            if gain <= 0 or (best is not None and gain <= best[0]):
+                continue
+            clash = any(np.intersect1d(fr[o], fr[a]).size for o in by_joint[jb] if o != b) or any(
+                np.intersect1d(fr[o], fr[b]).size for o in by_joint[ja] if o != a
+            )
+            if not clash:
+                best = (gain, a, b)
+        if best is None:
+            break
+        _, a, b = best
+        out[a], out[b] = out[b], out[a]
+    return out
 
 
 def _vote_share(votes, labels, lengths) -> np.ndarray:

@@ -62,6 +62,9 @@ class TrackResult(NamedTuple):
         lr_method: what decided left/right: ``"occlusion"``, ``"facing prior"``,
             ``"facing given"`` or ``"undetermined"``.
         lr_p_value: p of the occlusion asymmetry test (two-sided; NaN: not run).
+        heading: what chose the front or the back quarter (``az`` or ``180 - az``):
+            ``"rhythm"`` or ``"ankle loop"`` (:mod:`gaitfit.video.heading`).
+        heading_p: p of the ankle-loop test (two-sided; 1: too few cycles).
     """
 
     trajectory: Trajectory
@@ -76,6 +79,8 @@ class TrackResult(NamedTuple):
     lr_confidence: float = float("nan")
     lr_method: str = ""
     lr_p_value: float = float("nan")
+    heading: str = ""
+    heading_p: float = float("nan")
 
 
 def track_frames(
@@ -149,6 +154,8 @@ def track_frames(
         lr_confidence=float(lab.left_right.confidence),
         lr_method=lab.left_right.method,
         lr_p_value=float(lab.left_right.p_value),
+        heading=lab.heading,
+        heading_p=float(lab.heading_p),
     )
 
 

@@ -69,3 +69,79 @@ def test_a_whole_video_exchange_has_nothing_to_judge_by():
     dets, ids, labels, truth = _dets(hip, wrist, cuts=[], swap_piece=0)
     assert labels != truth
     assert label_mod._continuity_swaps(labels, dets, ids) == labels  # unchanged
+
+
+def test_pieces_longer_than_max_len_are_not_judged():
+    """A cubic bridge is judged only over ``max_len`` frames (the labeller passes 0.4
+    gait cycle; over a whole cycle it exchanged two rightly voted knees of CMU 08_02)."""
+    hip, wrist = _tracks(seed=3)
+    # pieces of 10, 12, 9 and 59 frames, the 9-frame pair exchanged
+    dets, ids, labels, truth = _dets(hip, wrist, cuts=[10, 22, 31], swap_piece=2)
+    assert label_mod._continuity_swaps(labels, dets, ids, max_len=9) == truth
+    assert label_mod._continuity_swaps(labels, dets, ids, max_len=8) == labels
+
+
+def _ids(spans, n=90):
+    """Per-frame tracklet ids of tracklets ``k`` present over ``spans[k] = (a, b)``."""
+    return [np.array([k for k, (a, b) in enumerate(spans) if a <= t < b], int) for t in range(n)]
+
+
+def test_vote_exchanges_take_the_pair_with_more_votes():
+    """CMU 35_01 at 45 deg, depth occlusion: the greedy assignment gave the wrist
+    (39 wrist / 51 hip votes) the hip and the hip (35 hip / 21 wrist) the wrist: 72
+    votes, against 74 the right way round."""
+    votes = np.zeros((2, 13))
+    votes[0, WRIST], votes[0, HIP] = 39, 51
+    votes[1, HIP], votes[1, WRIST] = 35, 21
+    ids = _ids([(0, 90), (2, 90)])
+    out = label_mod._vote_exchanges({0: HIP, 1: WRIST}, votes, ids)
+    assert out == {0: WRIST, 1: HIP}
+    # already the better way round: left alone
+    assert label_mod._vote_exchanges({0: WRIST, 1: HIP}, votes, ids) == {0: WRIST, 1: HIP}
+
+
+def test_vote_exchanges_never_put_a_joint_twice_in_a_frame():
+    """A third tracklet holds the wrist where the first would take it: no exchange."""
+    votes = np.zeros((3, 13))
+    votes[0, WRIST], votes[0, HIP] = 39, 51
+    votes[1, HIP], votes[1, WRIST] = 35, 21
+    votes[2, WRIST] = 10
+    # tracklet 2 holds the wrist over frames 50-89 and tracklet 1 over 0-44; tracklet 0
+    # (frames 0-59) would take the wrist from 1 and so meet 2 in frames 50-59
+    ids = _ids([(0, 60), (0, 45), (50, 90)])
+    labels = {0: HIP, 1: WRIST, 2: WRIST}
+    assert label_mod._vote_exchanges(labels, votes, ids) == labels
+
+
+def _dets_cut(tracks, cuts, wrong):
+    """Detections and ids of ``tracks`` ``{joint: (n, 2)}``, each cut at its own
+    ``cuts[joint]``; the pieces ``wrong`` (``(joint, piece index)``) labelled as the
+    other joint."""
+    n = len(next(iter(tracks.values())))
+    dets, ids = [np.zeros((0, 2)) for _ in range(n)], [np.zeros(0, int) for _ in range(n)]
+    labels, truth, k = {}, {}, 0
+    for joint, xy in tracks.items():
+        edges = [0, *cuts[joint], n]
+        for p, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+            for t in range(a, b):
+                dets[t] = np.vstack([dets[t], xy[t]])
+                ids[t] = np.append(ids[t], k)
+            truth[k] = joint
+            labels[k] = (WRIST if joint == HIP else HIP) if (joint, p) in wrong else joint
+            k += 1
+    return dets, ids, labels, truth
+
+
+def test_a_crossing_in_three_pieces_for_two_joints_is_put_back():
+    """CMU 39_10 at 30 deg, 120 Hz: the hip's track broke twice at the crossing (9 and
+    36 frames), the wrist's once (41 frames), all three pieces labelled the other way.
+    Exchanging the two long pieces clashes with the hip's first piece, which takes the
+    hip's label with them."""
+    hip, wrist = _tracks(seed=4)
+    dets, ids, labels, truth = _dets_cut(
+        {HIP: hip, WRIST: wrist},
+        {HIP: [14, 18, 31], WRIST: [16, 31]},
+        wrong={(HIP, 1), (HIP, 2), (WRIST, 1)},
+    )
+    assert labels != truth
+    assert label_mod._continuity_swaps(labels, dets, ids) == truth

@@ -137,20 +137,24 @@ def _template_script():
 
 @pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
 @pytest.mark.parametrize(
-    "name,az,occlusion", [("35_01.amc", 60, "none"), ("02_01.c3d", 30, "depth")]
+    "name,az,occlusion,every",
+    [("35_01.amc", 60, "none", 4), ("02_01.c3d", 30, "depth", 4), ("08_02.bvh", 30, "depth", 1)],
 )
-def test_real_walk_labelled_leave_one_out(name, az, occlusion):
+def test_real_walk_labelled_leave_one_out(name, az, occlusion, every):
     """A walk labelled with a real template built *without* it (leave-one-out: the
-    other five CMU walks), 30 fps, noise 3: >= 98 % right, legs not NaN while seen.
-    35_01 (the right wrist passes 4-22 px from the right hip) was 0.846 right at 60 deg
-    with the thesis template alone."""
+    other five CMU walks), 30 fps (``every`` 4th frame) or 120 Hz, noise 3: >= 98 %
+    right, legs not NaN while seen.  35_01 (the right wrist passes 4-22 px from the
+    right hip) was 0.846 right at 60 deg with the thesis template alone.  08_02 at 30
+    deg, 120 Hz, depth occlusion was 0.11 right: read from the back quarter, every label
+    mirrored (the rhythm 1 % cheaper there; the ankle loop now overrules it), then its
+    knees exchanged by a cubic bridge over a whole cycle (now 0.4 cycle at most)."""
     from gaitfit.video.template import from_coefficients, template3d
 
     mt = _template_script()
     real = from_coefficients(mt.real_coefficients([w for w in mt.WALKS if w != name], data=CMU))
     raw = gio.read_trajectory(CMU / name)
     tr = Trajectory.from_array(
-        np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
+        np.asarray(raw.canonical().positions)[::every], fps=raw.fps / every, units=raw.units
     )
     cam = Camera(azimuth_deg=az, image_size=(640, 480))
     truth = render_truth(tr, cam, occlusion=occlusion)
@@ -158,6 +162,8 @@ def test_real_walk_labelled_leave_one_out(name, az, occlusion):
     res = track_frames(frames, tr.fps, templates=(template3d("thesis"), real))
     right, mirrored = _right(res, truth)
     assert right >= 0.98 and mirrored < 0.01, (right, mirrored)
+    if name == "08_02.bvh":
+        assert res.heading == "ankle loop" and res.heading_p < 0.01, (res.heading, res.heading_p)
     P = np.asarray(res.trajectory.positions)
     seen = truth.visible[:, LEGS]
     assert (np.isfinite(P[:, LEGS, 0]) | ~seen).mean() >= 0.97
