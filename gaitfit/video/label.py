@@ -745,6 +745,9 @@ def _continuity_swaps(
             fb = paths[b][0]
             if len(np.intersect1d(fa, fb)) >= 0.5 * min(len(fa), len(fb)):
                 pairs.append((a, b))
+    gains: dict = {}  # pair -> its _exchange_gain, kept while its two joints' labels are
+    changed: set | None = None  # joints whose tracklets changed in the last exchange
+    var_cache: dict = {}  # (a joint's tracklets, gap, frames) -> _bridge_var
     for _ in range(max_rounds):  # one exchange per round, the evidence then re-read
         by_joint: dict[int, list] = {}
         for k, j in out.items():
@@ -753,13 +756,19 @@ def _continuity_swaps(
         for a, b in pairs:
             if a not in out or b not in out:  # a scrap unlabelled by an exchange
                 continue
-            gain = _exchange_gain(paths, out, by_joint, a, b, max_gap, noise_px)
+            # a pair's evidence is its two joints' tracklets: read again where they changed
+            if changed is None or out[a] in changed or out[b] in changed or (a, b) not in gains:
+                gains[a, b] = _exchange_gain(
+                    paths, out, by_joint, a, b, max_gap, noise_px, var_cache
+                )
+            gain = gains[a, b]
             if gain is not None and gain[0] - gain[1] > chi2 and gain[1] < 0.5 * gain[0]:
                 if best is None or gain[1] - gain[0] < best[0]:
                     best = (gain[1] - gain[0], a, b, gain[2], gain[3])
         if best is None:
             break
         _, a, b, follow, scraps = best
+        changed = {out[a], out[b]}
         out[a], out[b] = out[b], out[a]
         out.update(follow)
         for o in scraps:
@@ -767,7 +776,15 @@ def _continuity_swaps(
     return out
 
 
-def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px):
+def _share(paths, p, q) -> bool:
+    """Do tracklets ``p`` and ``q`` share a frame?  (Their spans first: cheap.)"""
+    fp, fq = paths[p][0], paths[q][0]
+    if fp[-1] < fq[0] or fq[-1] < fp[0]:
+        return False
+    return bool(np.intersect1d(fp, fq).size)
+
+
+def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px, var_cache=None):
     """``(chi2 kept, chi2 exchanged, follow, scraps)`` of tracklets ``a`` and ``b``'s
     labels, from the joints' tracks on both sides (:func:`_continuity_swaps`;
     ``by_joint``: joint -> its tracklets; ``follow``: ``{tracklet: label}`` of those
@@ -785,13 +802,13 @@ def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px):
     # (under a quarter of the shorter piece) loses its label; anything longer forbids it
     minor = 0.25 * min(fa.size, fb.size)
     follow, scraps = {}, []
-    for j, new, piece in ((jb, ja, fa), (ja, jb, fb)):
+    for j, new, piece in ((jb, ja, a), (ja, jb, b)):
         for o in own[j]:
-            fo = paths[o][0]
-            if not np.intersect1d(fo, piece).size:
+            if not _share(paths, o, piece):
                 continue
+            fo = paths[o][0]
             holders = [q for q in own[new] if q not in follow] + [a if new == jb else b]
-            if not any(np.intersect1d(paths[q][0], fo).size for q in holders if q != o):
+            if not any(_share(paths, q, o) for q in holders if q != o):
                 follow[o] = new
             elif fo.size < minor:
                 scraps.append(o)
@@ -808,7 +825,13 @@ def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px):
             continue
         for (path, h), k, kept in ((pm, mine, True), (po, other, False)):
             x = paths[k][1]
-            c = float(np.sum((x - path) ** 2)) / _bridge_var(paths, own[j], h, len(x), noise_px)
+            key = (tuple(own[j]), h, len(x))
+            if var_cache is None or key not in var_cache:
+                v = _bridge_var(paths, own[j], h, len(x), noise_px)
+                if var_cache is None:
+                    var_cache = {}
+                var_cache[key] = v
+            c = float(np.sum((x - path) ** 2)) / var_cache[key]
             keep, swap = (keep + c, swap) if kept else (keep, swap + c)
         judged = True
     if not (judged and np.isfinite(keep) and np.isfinite(swap)):
