@@ -27,7 +27,7 @@ from scipy.optimize import linear_sum_assignment
 from ..core.trajectory import JOINTS
 from ..errors import GaitfitError
 from .heading import loop_direction_test, template_loop_area
-from .sides import ALPHA, LeftRight, decide_left_right, presence
+from .sides import ALPHA, LeftRight, decide_left_right, label_lut, presence
 from .template import KINDS, MIRROR, NPH, adapt_template, template2d, template3d
 
 __all__ = ["Labelling", "label", "label_tracks", "label_detections"]
@@ -393,10 +393,7 @@ def _positions(labels, dets, ids) -> np.ndarray:
     P = np.full((len(dets), 13, 2), np.nan)
     if not labels:
         return P
-    nid = max(max(labels) + 1, max((int(i.max()) + 1 for i in ids if len(i)), default=0))
-    lut = np.full(nid, -1)
-    for k, j in labels.items():
-        lut[k] = j
+    lut = label_lut(labels, ids)
     for t, (d, i) in enumerate(zip(dets, ids, strict=True)):
         if len(i):
             j = lut[i]

@@ -47,15 +47,24 @@ class LeftRight(NamedTuple):
     asymmetry: float
 
 
+def label_lut(labels, ids) -> np.ndarray:
+    """Tracklet id -> joint index (-1: unlabelled), over every id in ``labels`` and
+    ``ids`` (per-frame tracklet ids)."""
+    nid = max(
+        max(labels, default=-1) + 1, max((int(i.max()) + 1 for i in ids if len(i)), default=0)
+    )
+    lut = np.full(nid, -1)
+    for k, j in labels.items():
+        lut[k] = j
+    return lut
+
+
 def presence(labels, ids, n_frames) -> np.ndarray:
     """``(frames, 13)`` bool: the joint has a labelled tracklet in the frame."""
     out = np.zeros((n_frames, 13), bool)
     if not labels:
         return out
-    nid = max(max(labels) + 1, max((int(i.max()) + 1 for i in ids if len(i)), default=0))
-    lut = np.full(nid, -1)
-    for k, j in labels.items():
-        lut[k] = j
+    lut = label_lut(labels, ids)
     for t, i in enumerate(ids):
         j = lut[i] if len(i) else np.zeros(0, int)
         out[t, j[j >= 0]] = True
