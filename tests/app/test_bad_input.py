@@ -237,21 +237,16 @@ def long_npz(src, tmp_path_factory):
 
 
 @pytest.mark.timeout(300)
-def test_very_long_recording_does_not_hang(tmp_path, capfd, long_npz):
-    """The fitter subsamples long recordings: it must finish (or refuse) quickly."""
+def test_very_long_recording_is_fitted_without_hanging(tmp_path, capfd, long_npz):
+    """The fitter subsamples long recordings: it finishes quickly (the timeout), within
+    the error contract, fits at most 2048 frames, says so, and gets the walker right.
+    (One analyze for both checks: the two tests that ran it twice cost ~20 s more.)"""
     out = tmp_path / "out"
     out.mkdir()
     rc, cap = check_error(capfd, ["analyze", long_npz, "--json", "-"], out, allow_ok=True)
-    if rc == 0:
-        res = json.loads(cap.out)
-        assert res["fit"]["frames"] <= 2048
-
-
-@pytest.mark.timeout(300)
-def test_very_long_recording_is_fitted(capfd, long_npz):
-    capfd.readouterr()
-    assert main(["analyze", str(long_npz), "--json", "-"]) == 0
-    res = json.loads(capfd.readouterr().out)
+    assert rc == 0
+    res = json.loads(cap.out)
+    assert res["fit"]["frames"] <= 2048
     assert abs(res["torsion_ratio"]["value"] - 4.0) < 0.1
     assert any("long recording" in w for w in res["warnings"]), res["warnings"]
 
