@@ -734,14 +734,7 @@ def _continuity_swaps(
         f = paths[k][0]
         return len(f) >= min_len and (max_len is None or f[-1] - f[0] + 1 <= max_len)
 
-    ks = sorted(k for k in out if judged(k))
-    pairs = []
-    for ai, a in enumerate(ks):
-        fa = paths[a][0]
-        for b in ks[ai + 1 :]:
-            fb = paths[b][0]
-            if len(np.intersect1d(fa, fb)) >= 0.5 * min(len(fa), len(fb)):
-                pairs.append((a, b))
+    pairs = _simultaneous_pairs({k: paths[k][0] for k in out if judged(k)})
     gains: dict = {}  # pair -> its _exchange_gain, kept while its two joints' labels are
     changed: set | None = None  # joints whose tracklets changed in the last exchange
     var_cache: dict = {}  # (a joint's tracklets, gap, frames) -> _bridge_var
@@ -773,12 +766,33 @@ def _continuity_swaps(
     return out
 
 
-def _share(paths, p, q) -> bool:
-    """Do tracklets ``p`` and ``q`` share a frame?  (Their spans first: cheap.)"""
-    fp, fq = paths[p][0], paths[q][0]
+def _share_frames(fp, fq) -> bool:
+    """Do two tracklets' sorted frame arrays share a frame?  (Their spans first: cheap.)"""
     if fp[-1] < fq[0] or fq[-1] < fp[0]:
         return False
     return bool(np.intersect1d(fp, fq).size)
+
+
+def _share(paths, p, q) -> bool:
+    """Do tracklets ``p`` and ``q`` (of :func:`_tracklet_paths`) share a frame?"""
+    return _share_frames(paths[p][0], paths[q][0])
+
+
+def _simultaneous_pairs(frames: dict) -> list:
+    """``(a, b)`` (``a < b``) of the tracklets ``{id: sorted frames}`` that share at least
+    half the shorter's frames (the pairs :func:`_continuity_swaps` and
+    :func:`_vote_exchanges` weigh); spans compared first."""
+    ks = sorted(frames)
+    out = []
+    for ai, a in enumerate(ks):
+        fa = frames[a]
+        for b in ks[ai + 1 :]:
+            fb = frames[b]
+            if fa[-1] < fb[0] or fb[-1] < fa[0]:
+                continue
+            if np.intersect1d(fa, fb).size >= 0.5 * min(fa.size, fb.size):
+                out.append((a, b))
+    return out
 
 
 def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px, var_cache=None):
@@ -791,6 +805,7 @@ def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px, var_cache=N
     ja, jb = labels[a], labels[b]
     if ja == jb:
         return None
+    var_cache = {} if var_cache is None else var_cache
     fa, fb = paths[a][0], paths[b][0]
     own = {ja: [o for o in by_joint[ja] if o != a], jb: [o for o in by_joint[jb] if o != b]}
     # a tracklet that would then share a frame with its joint's new piece follows the
@@ -823,11 +838,8 @@ def _exchange_gain(paths, labels, by_joint, a, b, max_gap, noise_px, var_cache=N
         for (path, h), k, kept in ((pm, mine, True), (po, other, False)):
             x = paths[k][1]
             key = (tuple(own[j]), h, len(x))
-            if var_cache is None or key not in var_cache:
-                v = _bridge_var(paths, own[j], h, len(x), noise_px)
-                if var_cache is None:
-                    var_cache = {}
-                var_cache[key] = v
+            if key not in var_cache:
+                var_cache[key] = _bridge_var(paths, own[j], h, len(x), noise_px)
             c = float(np.sum((x - path) ** 2)) / var_cache[key]
             keep, swap = (keep + c, swap) if kept else (keep, swap + c)
         judged = True
@@ -886,13 +898,7 @@ def _vote_exchanges(labels, votes, ids, *, max_rounds=50):
             if k in out:
                 frames.setdefault(k, []).append(t)
     fr = {k: np.asarray(v) for k, v in frames.items()}
-    ks = sorted(fr)
-    pairs = [
-        (a, b)
-        for ai, a in enumerate(ks)
-        for b in ks[ai + 1 :]
-        if np.intersect1d(fr[a], fr[b]).size >= 0.5 * min(fr[a].size, fr[b].size)
-    ]
+    pairs = _simultaneous_pairs(fr)
     for _ in range(max_rounds):
         by_joint: dict[int, list] = {}
         for k, j in out.items():
@@ -905,8 +911,8 @@ def _vote_exchanges(labels, votes, ids, *, max_rounds=50):
             gain = votes[a, jb] + votes[b, ja] - votes[a, ja] - votes[b, jb]
             if gain <= 0 or (best is not None and gain <= best[0]):
                 continue
-            clash = any(np.intersect1d(fr[o], fr[a]).size for o in by_joint[jb] if o != b) or any(
-                np.intersect1d(fr[o], fr[b]).size for o in by_joint[ja] if o != a
+            clash = any(_share_frames(fr[o], fr[a]) for o in by_joint[jb] if o != b) or any(
+                _share_frames(fr[o], fr[b]) for o in by_joint[ja] if o != a
             )
             if not clash:
                 best = (gain, a, b)
