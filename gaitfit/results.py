@@ -90,6 +90,14 @@ def warning_text(d: dg.Diagnostic) -> str:
             "joint centres (e.g. a Kinect skeleton); hip rotations, Cm, shoulder/hip ratio "
             "and torsion ratio withheld (null)"
         )
+    if isinstance(d, dg.Sideways):
+        return (
+            f"{100 * d.share:.0f} % of the legs' swing runs along the shoulder and hip line "
+            "(a forward walk: about 1 %): this is not a forward walk (side-stepping, or a skeleton "
+            "fitted facing the sensor while the person walked across it, as Kinect v1 "
+            "does); the rotations are measured against a walking direction the legs do "
+            "not follow"
+        )
     if isinstance(d, dg.WeakRatio):
         return (
             f"hip yaw {d.hip_yaw:.1f} +- {d.stderr:.1f} deg is not resolved from zero: the "

@@ -75,6 +75,19 @@ def truth_dict(params, *, pattern_name=None, exaggerate=0.0) -> dict:
     return d
 
 
+def _warn_sideways(traj) -> None:
+    """A :class:`GaitfitWarning` when the recording's legs swing along its shoulder and
+    hip lines (:func:`gaitfit.core.bodyframe.sideways_share`): its point-light figure
+    will step sideways, and the labeller's walking templates will not fit it."""
+    from ..core.bodyframe import SIDEWAYS_SHARE, sideways_share
+    from ..fitting.diagnostics import Sideways
+    from ..results import warning_text
+
+    share = sideways_share(traj.canonical())
+    if share > SIDEWAYS_SHARE:
+        warnings.warn(warning_text(Sideways(share)), GaitfitWarning, stacklevel=2)
+
+
 def _cmd_render(args) -> int:
     from ..model.camera import Camera
     from ..video.render import render_video
@@ -86,6 +99,7 @@ def _cmd_render(args) -> int:
     traj = read_input_trajectory(args.traj, mapping=args.map, asf=getattr(args, "asf", None))
     if traj.dim != 3:
         raise GaitfitError(f"{args.traj}: render needs a 3D trajectory, this one is 2D")
+    _warn_sideways(traj)
     control = (
         "scrambled"
         if args.scramble

@@ -53,6 +53,8 @@ __all__ = [
     "gait_phase",
     "body_frame",
     "estimate_period",
+    "sideways_share",
+    "SIDEWAYS_SHARE",
 ]
 
 _RS, _LS = JOINT_INDEX["r_shoulder"], JOINT_INDEX["l_shoulder"]
@@ -185,6 +187,41 @@ def forward_axis(data, up=None, *, pairs=TORSO_PAIRS) -> np.ndarray:
     p = positions_array(data)
     u = up_vector(p, up)
     return np.cross(u, lateral_axis(p, u, pairs=pairs))
+
+
+#: :func:`sideways_share` above which a recording is not a forward walk.  Measured on
+#: the real recordings in ``shared/data/external`` (whole recordings and the fit's
+#: steady windows): the six steady CMU walks 0.00-0.01; the six KinectGait walks
+#: 0.41-0.67 (the skeleton was fitted facing the sensor while the person walked across
+#: it: its legs swing along its shoulder and hip lines as much as across them); CMU
+#: 131_01 (stylised start-walk-stop) 0.25-0.43
+SIDEWAYS_SHARE = 0.1
+
+
+def sideways_share(data, up=None) -> float:
+    """Share (0-1) of the legs' horizontal swing that runs along the body's left-right
+    line: the variance of the ankles' separation (``r_ankle - l_ankle``, up removed)
+    along each frame's shoulder and hip line (:func:`lateral_series`) over its whole
+    horizontal variance.  Near 0 in a forward walk (the legs swing fore and aft, the
+    step width stays), large when the legs swing along the shoulders (side-stepping, or
+    a skeleton whose torso faces where its legs do not walk).  NaN without 8 frames of
+    both ankles and a left/right pair.  3D only."""
+    p = positions_array(data)
+    _need_3d(p, "the sideways share")
+    try:
+        u = up_vector(p, up)
+    except GaitfitError:
+        return float("nan")
+    lat = lateral_series(p, u)
+    sw = p[:, _RA] - p[:, _LA]
+    sw = sw - np.outer(sw @ u, u)
+    ok = np.all(np.isfinite(sw), axis=1) & np.all(np.isfinite(lat), axis=1)
+    if ok.sum() < 8:
+        return float("nan")
+    along = np.sum(sw[ok] * lat[ok], axis=1)
+    across = np.sum(sw[ok] * np.cross(u, lat[ok]), axis=1)
+    va, vc = float(np.var(along)), float(np.var(across))
+    return va / (va + vc) if va + vc > 0 else float("nan")
 
 
 def travel_direction(data, up=None) -> np.ndarray:

@@ -16,6 +16,7 @@ __all__ = [
     "Thinned",
     "CorrelatedResiduals",
     "UnreliableHips",
+    "Sideways",
     "Unidentified",
     "ReversedYaw",
     "NotConverged",
@@ -77,6 +78,16 @@ class UnreliableHips(Diagnostic):
 
     separation: float
     variation: float
+
+
+@dataclass(frozen=True)
+class Sideways(Diagnostic):
+    """A ``share`` (0-1) of the legs' swing runs along the shoulder and hip line (a
+    forward walk: about 0; :func:`gaitfit.core.bodyframe.sideways_share`): not a
+    forward walk, so the rotations are measured against a direction the legs do not
+    walk."""
+
+    share: float
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..core.bodyframe import SIDEWAYS_SHARE, sideways_share
 from ..core.rotations import tilt_np
 from ..core.trajectory import JOINT_INDEX as _J
 from ..direct import local_heading, trend_degree, walking_up
@@ -524,6 +525,10 @@ def assess(
         if turn > TURN_WARN_DEG:
             t_fit = np.asarray(data.t)[:T_real]
             diags.append(dg.Turning(turn, float(np.ptp(t_fit)) / math.exp(float(th["log_T"]))))
+    if dim == 3:
+        side = sideways_share(np.where(wv[..., None], obs, np.nan))
+        if side > SIDEWAYS_SHARE:
+            diags.append(dg.Sideways(side))
     if unseen:
         diags.append(unseen)
         cm_null = tr_null = shr_null = True

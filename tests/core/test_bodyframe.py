@@ -237,3 +237,26 @@ def test_real_straight_walks(name):
     ls = _lomb_scargle_period(sep, np.asarray(tr.times))
     assert frame.period_s == pytest.approx(ls, rel=0.03)
     assert 0.9 < frame.period_s < 1.3
+
+
+def test_sideways_share_tells_a_forward_walk_from_a_sideways_skeleton():
+    """A thesis walker swings its legs fore and aft (share ~0) in any frame; the same
+    walker with its torso turned 90 deg about the vertical (the legs now swing along the
+    shoulder and hip lines, as the KinectGait skeletons do) gives a share near 1."""
+    tr = _walker()
+    assert bf.sideways_share(tr) < 0.01
+    assert (
+        bf.sideways_share(_in_frame(tr, Y_TO_Z_UP * Rotation.from_euler("y", 37, degrees=True)))
+        < 0.01
+    )
+    p = np.array(tr.positions, float)
+    torso = [JOINT_INDEX[j] for j in ("r_shoulder", "l_shoulder", "r_hip", "l_hip")]
+    pel = 0.5 * (p[:, JOINT_INDEX["r_hip"]] + p[:, JOINT_INDEX["l_hip"]])
+    turn = Rotation.from_euler("y", 90, degrees=True)
+    q = p.copy()
+    for j in torso:
+        q[:, j] = pel + turn.apply(p[:, j] - pel)
+    assert bf.sideways_share(tr.with_positions(q)) > 0.9
+    # too few frames with both ankles: undetermined, not a number
+    q[4:, JOINT_INDEX["l_ankle"]] = np.nan
+    assert math.isnan(bf.sideways_share(tr.with_positions(q)))

@@ -76,6 +76,16 @@ def test_kinect_hips_are_not_trusted(results):
         assert all(e["value"] is None for e in r["hip_rotation_deg"].values())
 
 
+def test_sideways_skeletons_are_named(results):
+    # the KinectGait skeletons face the sensor while the person walks across it, and CMU
+    # 131_01 steps in stylised ways: their legs swing along the shoulder and hip lines
+    # (41-67 % of the swing; the steady CMU walks <= 1 %), which the result must say
+    side = [f"kinectgait/Person{k}_walk1.txt" for k in RD.KINECT_SEX] + ["cmu-mocap/131_01.bvh"]
+    for rel in RD.FILES:
+        named = any("not a forward walk" in w for w in results[rel]["warnings"])
+        assert named == (rel in side), (rel, results[rel]["warnings"])
+
+
 def _index_entries(r):
     out = {k: r[k] for k in ("cm", "torsion_ratio", "shoulder_hip_ratio", "period_s")}
     for part in ("shoulder_rotation_deg", "hip_rotation_deg"):

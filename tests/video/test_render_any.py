@@ -119,3 +119,33 @@ def test_nothing_on_screen_raises_and_writes_nothing(tmp_path):
     assert not out.exists() and not list(tmp_path.iterdir())
     with pytest.raises(GaitfitError, match="scale must be a positive"):
         render_truth(tr, cam, scale=-1.0)
+
+
+@pytest.mark.skipif(not REAL, reason="shared/data/external not present")
+@pytest.mark.parametrize("name,sideways", [("Person009_walk1.txt", True), ("16_58.bvh", False)])
+def test_render_says_when_the_legs_swing_sideways(tmp_path, name, sideways):
+    # a KinectGait skeleton faces the sensor while the person walks across it: its dots
+    # step sideways, and `gaitfit render` says so (one warning line, the video written)
+    import subprocess
+    import sys
+
+    src = next(p for p in REAL if p.name == name)
+    out = tmp_path / "x.mp4"
+    cmd = [
+        sys.executable,
+        "-m",
+        "gaitfit",
+        "render",
+        str(src),
+        "--azimuth",
+        "45",
+        "--out",
+        str(out),
+    ]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert out.is_file() and not p.stderr.strip()
+    said = [ln for ln in p.stdout.splitlines() if "not a forward walk" in ln]
+    assert len(said) == (1 if sideways else 0), p.stdout
+    if sideways:
+        assert said[0].startswith("warning: ")
