@@ -509,7 +509,7 @@ def _vote(dets, ids, nid, scale, az, phi0, f, t3=None):
     return votes, (Tf[kp] + shift[:, None, :]) * scale, phase
 
 
-def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0):
+def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0, off_share=0.25):
     """Label stray detections (of tracklets too short to vote) against a periodic model.
 
     ``lab``: per-frame joint index of each detection (-1 = unlabelled), updated in place.
@@ -556,6 +556,14 @@ def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0):
     g = np.clip(1.5 + 4.0 * sd, *gate)
     # labels far off the model (a tracklet that wandered onto another dot): withdrawn
     far = have & fit[None, :] & (np.linalg.norm(L - P, axis=-1) > reject * g[None, :])
+    # ... but not in a frame the periodic model does not describe (the walker standing
+    # before it sets off, a stylised step): where more than 2 and more than ``off_share``
+    # of the labels lie off it, the model is wrong there, not the tracklets.  CMU 131_01
+    # (start, walk, stop) at 45 deg, 30 fps: 0.43 -> 0.70 of the labels right, the
+    # 72-view table of the steady walks the same row for row
+    # (scripts/validate_video.py labels; docs/video_validation.md)
+    n_off, n_lab = far.sum(axis=1), have.sum(axis=1)
+    far &= (n_off <= np.maximum(2, off_share * n_lab))[:, None]
     for t in np.nonzero(far.any(axis=1))[0]:
         lab[t][np.isin(lab[t], np.nonzero(far[t])[0])] = -1
         have[t, far[t]] = False
