@@ -167,3 +167,22 @@ def test_real_walk_labelled_leave_one_out(name, az, occlusion, every):
     P = np.asarray(res.trajectory.positions)
     seen = truth.visible[:, LEGS]
     assert (np.isfinite(P[:, LEGS, 0]) | ~seen).mean() >= 0.97
+
+
+@pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
+def test_start_walk_stop_keeps_its_labels_off_the_rhythm():
+    """CMU 131_01 (stylised "start, walk, stop", 30 fps): where the periodic model does
+    not describe a frame (standing, a stylised step), the labels the tracklets carry
+    are kept rather than withdrawn as wandered ones.  0.43 of (frame, joint) right
+    before, 0.70 after (45 deg, noise 3); the steady walks' 72-view table unchanged."""
+    raw = gio.read_trajectory(CMU / "131_01.bvh")
+    tr = Trajectory.from_array(
+        np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
+    )
+    res, truth = _track(tr, 45)
+    right, mirrored = _right(res, truth)
+    assert right >= 0.6 and mirrored < 0.05, (right, mirrored)
+    P = np.asarray(res.trajectory.positions)
+    head, sh = JOINT_INDEX["head"], JOINT_INDEX["r_shoulder"]
+    # the head and the near shoulder, a tracklet each from start to stop: never dropped
+    assert np.isfinite(P[:, [head, sh], 0]).mean() >= 0.95
