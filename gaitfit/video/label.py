@@ -331,6 +331,7 @@ def label(
         labels, _ = _assign(votes, lengths, ids, n_frames)
         labels = _complete(labels, dets, ids, lengths, Tt, scale)
         labels = _vote_exchanges(labels, votes, ids)
+        labels = _motion_exchanges(labels, votes, dets, ids, Tt)
         labels = _continuity_swaps(
             labels,
             dets,
@@ -581,17 +582,33 @@ def _fill(dets, lab, model, phase, *, nharm=4, gate=(3.0, 8.0), reject=2.0, off_
     return lab
 
 
-def _complete(labels, dets, ids, lengths, model, scale, *, gate=0.6, min_len=3):
+def _complete(labels, dets, ids, lengths, model, scale, *, gate=0.6, min_len=3, evict=0.25):
     """Give unlabelled tracklets to joints left empty in their frames.
 
     A tracklet of at least ``min_len`` frames whose dots the template vote left out
-    (real walkers are not Table 3's) goes to the joint that is free in all its frames
-    and nearest on median over them to the fitted template ``model`` (px), within
-    ``gate`` torso units; nearest pairs first.  So no joint stays empty (NaN) while an
-    unexplained dot follows it.
+    (real walkers are not Table 3's) goes to the joint that is free in its frames and
+    nearest on median over them to the fitted template ``model`` (px), within ``gate``
+    torso units; nearest pairs first.  So no joint stays empty (NaN) while an
+    unexplained dot follows it.  "Free" allows short holders: tracklets under ``evict``
+    times its length, together holding the joint in at most that share of its frames,
+    give the joint up to a tracklet that spans 80 % of the video or more (they are
+    scraps beside a dot followed throughout; CMU 35_01 at 45 deg, 120 Hz, depth
+    occlusion: the near knee, tracked in all 358 frames, had been left out while a
+    40-frame piece of the far knee held its label: legs NaN in 25 % of their seen
+    frames, then none).  At half the video (tried), CMU 131_01 (stylised start-walk-stop,
+    30 fps) lost: 0.533 -> 0.495 right at 30 deg, mirrored 0.024 -> 0.057 at 45;
+    requiring the scraps to follow the joint's template path worse than the track
+    (tried) undid the 35_01 repair (its fitted view, 57.5 deg for 45, puts the near
+    knee's template path nearer the far knee).
     """
     n_frames = len(dets)
     present = presence(labels, ids, n_frames)
+    holder = np.full((n_frames, 13), -1)
+    for t, i in enumerate(ids):
+        for k in i:
+            j = labels.get(int(k))
+            if j is not None:
+                holder[t, j] = int(k)
     frames_of: dict[int, list] = {}
     for t, i in enumerate(ids):
         for m, k in enumerate(i):
@@ -601,7 +618,12 @@ def _complete(labels, dets, ids, lengths, model, scale, *, gate=0.6, min_len=3):
     for k, fm in frames_of.items():
         tt = np.array([t for t, _ in fm])
         pts = np.array([dets[t][m] for t, m in fm])
-        free = ~present[tt].any(axis=0)
+        busy = present[tt]
+        free = ~busy.any(axis=0)
+        for j in np.nonzero(~free)[0]:
+            held = holder[tt[busy[:, j]], j]
+            short = all(lengths[h] < evict * len(tt) for h in np.unique(held) if h >= 0)
+            free[j] = short and busy[:, j].mean() <= evict and len(tt) >= 0.8 * n_frames
         if not free.any():
             continue
         d = np.median(np.linalg.norm(pts[:, None, :] - model[tt], axis=-1), axis=0)  # (13,)
@@ -609,10 +631,20 @@ def _complete(labels, dets, ids, lengths, model, scale, *, gate=0.6, min_len=3):
             cand.append((float(d[j]), k, int(j), tt))
     out = dict(labels)
     for _, k, j, tt in sorted(cand, key=lambda c: c[0]):
-        if k in out or present[tt, j].any():
+        if k in out:
             continue
+        held = {int(h) for h in holder[tt, j] if h >= 0}
+        if any(h not in labels or lengths[h] >= evict * len(tt) for h in held):
+            continue  # held by a tracklet completed here, or by a long one
+        if held and present[tt, j].mean() > evict:
+            continue
+        for h in held:
+            out.pop(h, None)
+            present[holder[:, j] == h, j] = False
+            holder[holder[:, j] == h, j] = -1
         out[k] = j
         present[tt, j] = True
+        holder[tt, j] = k
     return out
 
 
@@ -928,6 +960,56 @@ def _vote_exchanges(labels, votes, ids, *, max_rounds=50):
             break
         _, a, b = best
         out[a], out[b] = out[b], out[a]
+    return out
+
+
+def _motion_exchanges(labels, votes, dets, ids, model, *, tie=0.2, clear=0.5, min_len=10):
+    """Exchange two joints' labels, every tracklet of each, where the template votes
+    barely tell them apart and their motion does.
+
+    A wrist hanging beside a hip collects votes for both; CMU 35_01 at 45 deg (120 Hz,
+    depth occlusion): the right wrist 157 wrist / 196 hip votes, the right hip 79 / 98,
+    so the longer wrist took the hip.  Their paths do differ: the wrist swings with the
+    arm, the hip barely moves.  For two joints (not left/right mirrors: the sides are
+    decided apart, :func:`~.sides.decide_left_right`) whose exchange changes their
+    tracklets' votes by under ``tie`` of the kept, each tracklet's path (``min_len``
+    frames or more), its mean removed, is compared with the fitted template's
+    (``model``, px) path of each joint over the same frames, its mean removed (the
+    template's proportions do not enter); the labels are exchanged where that misfits
+    under ``clear`` times the kept."""
+    out = dict(labels)
+    paths = _tracklet_paths(dets, ids)
+    by_joint: dict[int, list] = {}
+    for k, j in out.items():
+        by_joint.setdefault(j, []).append(k)
+
+    def misfit(ks, j):
+        e = 0.0
+        for k in ks:
+            f, x = paths[k]
+            if f.size >= min_len:
+                m = model[f, j]
+                e += float(np.sum(((x - x.mean(0)) - (m - m.mean(0))) ** 2))
+        return e
+
+    js = sorted(by_joint)
+    for ai, ja in enumerate(js):
+        for jb in js[ai + 1 :]:
+            if MIRROR[ja] == jb:
+                continue
+            A, B = by_joint[ja], by_joint[jb]
+            kept = sum(votes[k, ja] for k in A) + sum(votes[k, jb] for k in B)
+            other = sum(votes[k, jb] for k in A) + sum(votes[k, ja] for k in B)
+            if abs(other - kept) > tie * max(kept, 1):
+                continue
+            keep = misfit(A, ja) + misfit(B, jb)
+            swap = misfit(A, jb) + misfit(B, ja)
+            if swap < clear * keep:
+                for k in A:
+                    out[k] = jb
+                for k in B:
+                    out[k] = ja
+                by_joint[ja], by_joint[jb] = B, A
     return out
 
 

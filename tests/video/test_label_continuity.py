@@ -145,3 +145,51 @@ def test_a_crossing_in_three_pieces_for_two_joints_is_put_back():
     )
     assert labels != truth
     assert label_mod._continuity_swaps(labels, dets, ids) == truth
+
+
+def _model(tracks, n=90, offset=(30.0, -12.0)):
+    """A fitted template (n, 13, 2) px: each joint's true path shifted by a constant
+    (the template's proportions are not the walker's), the others far away."""
+    m = np.full((n, 13, 2), 1e4)
+    for j, xy in tracks.items():
+        m[:, j] = xy + np.asarray(offset)
+    return m
+
+
+def test_motion_exchanges_tell_a_swinging_wrist_from_a_hip():
+    """CMU 35_01 at 45 deg, 120 Hz, depth occlusion: the votes barely told the right
+    wrist (157 wrist / 196 hip) from the right hip (79 / 98, its track broken in two),
+    and the wrist took the hip.  The wrist swings, the hip does not: exchanged."""
+    hip, wrist = _tracks(seed=2)
+    spans = [(0, 90), (0, 60), (62, 90)]  # the wrist; the hip in two pieces
+    ids = _ids(spans)
+    xy = {0: wrist, 1: hip, 2: hip}
+    dets = [np.array([xy[k][t] for k in i]).reshape(-1, 2) for t, i in enumerate(ids)]
+    votes = np.zeros((3, 13))
+    votes[0, WRIST], votes[0, HIP] = 157, 196
+    votes[1, WRIST], votes[1, HIP] = 60, 75
+    votes[2, WRIST], votes[2, HIP] = 19, 23
+    model = _model({HIP: hip, WRIST: wrist})
+    wrong = {0: HIP, 1: WRIST, 2: WRIST}
+    right = {0: WRIST, 1: HIP, 2: HIP}
+    assert label_mod._motion_exchanges(wrong, votes, dets, ids, model) == right
+    assert label_mod._motion_exchanges(right, votes, dets, ids, model) == right
+    # votes that do tell them apart (the exchange would lose a third of them): kept
+    clear = votes.copy()
+    clear[0, WRIST] = 60
+    assert label_mod._motion_exchanges(wrong, clear, dets, ids, model) == wrong
+
+
+def test_complete_gives_a_long_track_its_joint_from_a_scrap():
+    """CMU 35_01 at 45 deg, 120 Hz: the near knee, one tracklet through all 358 frames,
+    was left unlabelled while a 40-frame piece of the far knee held its label; the
+    scrap gives the label up.  A holder a quarter as long as the track keeps it."""
+    knee = _tracks(seed=3)[0]
+    model = _model({HIP: knee})
+    for scrap, taken in (((30, 50), True), ((30, 60), False)):
+        ids = _ids([(0, 90), scrap])
+        xy = {0: knee, 1: knee + 40.0}
+        dets = [np.array([xy[k][t] for k in i]).reshape(-1, 2) for t, i in enumerate(ids)]
+        lengths = np.array([90, scrap[1] - scrap[0]])
+        out = label_mod._complete({1: HIP}, dets, ids, lengths, model, 100.0)
+        assert out == ({0: HIP} if taken else {1: HIP}), (scrap, out)

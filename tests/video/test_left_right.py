@@ -174,7 +174,9 @@ def test_start_walk_stop_keeps_its_labels_off_the_rhythm():
     """CMU 131_01 (stylised "start, walk, stop", 30 fps): where the periodic model does
     not describe a frame (standing, a stylised step), the labels the tracklets carry
     are kept rather than withdrawn as wandered ones.  0.43 of (frame, joint) right
-    before, 0.70 after (45 deg, noise 3); the steady walks' 72-view table unchanged."""
+    before, 0.70 after (45 deg, noise 3); the steady walks' 72-view table unchanged.
+    Mirrored 0.024; 0.057 when ``label._complete`` let a track of half the video take
+    a joint from scraps (its left ankle took the right ankle's label)."""
     raw = gio.read_trajectory(CMU / "131_01.bvh")
     tr = Trajectory.from_array(
         np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
