@@ -92,11 +92,11 @@ def warning_text(d: dg.Diagnostic) -> str:
         )
     if isinstance(d, dg.Sideways):
         return (
-            f"{100 * d.share:.0f} % of the legs' swing runs along the shoulder and hip line "
-            "(a forward walk: about 1 %): this is not a forward walk (side-stepping, or a skeleton "
-            "fitted facing the sensor while the person walked across it, as Kinect v1 "
-            "does); the rotations are measured against a walking direction the legs do "
-            "not follow"
+            f"the legs swing along the shoulder and hip line ({100 * d.share:.0f} % of "
+            "their swing; a forward walk: about 1 %): this is not a forward walk "
+            "(side-stepping, or a skeleton fitted facing the sensor while the person "
+            "walked across it, as Kinect v1 does); the rotations are measured against a "
+            "walking direction the legs do not follow"
         )
     if isinstance(d, dg.WeakRatio):
         return (

@@ -142,6 +142,8 @@ def test_every_diagnostic_has_a_text_with_its_numbers():
             assert "about x, z" in text
         if isinstance(d, dg.UnseenJoint):
             assert "the left hip was seen in 300 %" in text
+        if isinstance(d, dg.Sideways):
+            assert "(300 % of their swing" in text and "not a forward walk" in text
     with pytest.raises(TypeError):
         results.warning_text(object())
 
