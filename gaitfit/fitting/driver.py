@@ -162,15 +162,27 @@ def build_problem(
     return Problem(starts, to_jnp(data), prior, T_real, diags, window, n_all)
 
 
+#: steps of the thesis stage's refine in an "auto" 2D fit before the flexible stage is
+#: tried (finished where the thesis model is kept; :func:`fit`)
+THESIS_STEPS = 40
+
+#: multi-start: steps of a runner-up's refine, continued only where it is then ahead of
+#: the best start's finished refine (real walks' runners-up crept on for 100-200 steps
+#: to a worse optimum; the runners-up that won converged within 50)
+RUNNER_UP_STEPS = 60
+
 #: multi-start: starts refined fully after the 20-step screening (the depth mirror of a
 #: 2D view is a strong local minimum that a short run can rank first)
 N_REFINED = 2
 
 
-def _multistart(pb: Problem, opts: FitOptions) -> tuple[int, Run]:
+def _multistart(pb: Problem, opts: FitOptions, refine_steps=None) -> tuple[int, Run]:
     """The best start: one start is fitted fully; several get 20 steps each, the
-    :data:`N_REFINED` best are then refined fully and the lowest cost wins (ties go to
-    the earlier start).  Returns ``(start index, run)``."""
+    :data:`N_REFINED` best are then refined fully (or for at most ``refine_steps``)
+    and the lowest cost wins (ties go to the earlier start).  Returns ``(start index,
+    run)``."""
+    if refine_steps is not None:
+        opts = dataclasses.replace(opts, max_steps=min(int(opts.max_steps), int(refine_steps)))
     if len(pb.starts) == 1:
         return 0, solve_robust(to_jnp(pb.starts[0]), pb.data, pb.prior, opts, opts.robust)
     quick = dataclasses.replace(opts, max_steps=20)
@@ -185,9 +197,21 @@ def _multistart(pb: Problem, opts: FitOptions) -> tuple[int, Run]:
     runs = [screened[key] for key in keys]
     order = sorted(range(len(runs)), key=lambda k: (runs[k].cost, k))[:N_REFINED]
     refined, done = [], {}
-    for k in order:
+    lead = dataclasses.replace(opts, max_steps=min(int(opts.max_steps), RUNNER_UP_STEPS))
+    for i, k in enumerate(order):
         if keys[k] not in done:
-            done[keys[k]] = solve_robust(runs[k].theta, pb.data, pb.prior, opts, opts.robust)
+            # the runners-up get RUNNER_UP_STEPS, and go on only while ahead of the
+            # best refined so far
+            r2 = solve_robust(runs[k].theta, pb.data, pb.prior, lead if i else opts, opts.robust)
+            if i and not r2.converged and int(opts.max_steps) > RUNNER_UP_STEPS:
+                best = min(_total_cost(r, pb) for _, r in refined)
+                if _total_cost(r2, pb) < best:
+                    more = dataclasses.replace(
+                        opts, max_steps=int(opts.max_steps) - RUNNER_UP_STEPS
+                    )
+                    r3 = solve_robust(to_jnp(r2.theta), pb.data, pb.prior, more, opts.robust)
+                    r2 = r3._replace(steps=r2.steps + r3.steps)
+            done[keys[k]] = r2
         r2 = done[keys[k]]
         refined.append((k, r2._replace(steps=runs[k].steps + r2.steps)))
     return min(refined, key=lambda kr: (_total_cost(kr[1], pb), kr[0]))
@@ -349,11 +373,16 @@ def fit(
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
     )
-    k_best, run = _multistart(pb, opts)
-    run, pb = _population_refit(run, pb, opts)
     model_2d = None
     if traj.dim == 2 and opts.population_prior == "auto":
         model_2d = "thesis"
+    # the thesis stage of an "auto" 2D fit refines for at most THESIS_STEPS: where the
+    # flexible model then wins (real gait), the thesis model's answer only starts it
+    # and is compared with it, and its refine crept on for 100-200 steps; where the
+    # thesis model is kept, its refine is finished below (thesis walkers converge
+    # within the cap: their fits are unchanged)
+    k_best, run = _multistart(pb, opts, refine_steps=THESIS_STEPS if model_2d else None)
+    run, pb = _population_refit(run, pb, opts)
     # the flexible stage only where the thesis model leaves time-correlated misfit (the
     # first test of flexible_wins): thesis walkers pay nothing for it
     if model_2d and _lag1(run, pb) > RHO_FLEXIBLE:
@@ -377,6 +406,9 @@ def fit(
         run_f, pb_f = _population_refit(run_f._replace(steps=run.steps + run_f.steps), pb_f, opts)
         if flexible_wins(run, run_f, pb):
             run, pb, model_2d = run_f, pb_f, "flexible"
+    if model_2d == "thesis" and not run.converged and run.steps < opts.max_steps:
+        r2 = solve_robust(to_jnp(run.theta), pb.data, pb.prior, opts, opts.robust)
+        run = r2._replace(steps=run.steps + r2.steps)
     run = _fix_view(run, pb)
     # the flexible 2D model's leaves are held by the population prior: a posterior
     # covariance (uncertainty.covariance)
