@@ -339,6 +339,7 @@ def label(
             max_len=_BRIDGE_CYCLES / f,
             max_gap=max(8, int(round(_GAP_CYCLES / f))),
         )
+        labels = _wrist_hip_check(labels, dets, ids)
         return votes, Tt, phase, labels
 
     (c1, az, phi0, f), other = quarters
@@ -1010,6 +1011,49 @@ def _motion_exchanges(labels, votes, dets, ids, model, *, tie=0.2, clear=0.5, mi
                 for k in B:
                     out[k] = ja
                 by_joint[ja], by_joint[jb] = B, A
+    return out
+
+
+#: a labelled wrist moving under this fraction of its same-side hip's motion about the
+#: head has its label exchanged with the hip's (:func:`_wrist_hip_check`)
+WRIST_HIP_RATIO = 0.8
+
+
+def _wrist_hip_check(labels, dets, ids, *, min_frames=20):
+    """Exchange a side's wrist and hip labels (every tracklet of each) where the
+    labelled wrist moves less about the head than the labelled hip.
+
+    The arm swings, the pelvis does not: about the head, the image motion (RMS over
+    frames, both axes) of the wrist is 1.45-4.6 times the same-side hip's in every CMU
+    walk and thesis walker projected at 0-135 deg (35_01, whose arms swing least, at
+    60 deg: 1.45).  The votes can be wrong the other way: the sweep's 45 deg video of
+    CMU 35_01 with depth occlusion had its right wrist and hip exchanged (wrist 19 / hip
+    50 votes for the wrist's track), the wrist's label then moving 0.53 times the
+    hip's; Cm read 0.459 +- 0.009 for 0.672.  Exchanged below :data:`WRIST_HIP_RATIO`,
+    over ``min_frames`` frames where the head, the wrist and the hip are all seen."""
+    n = len(ids)
+    pos = np.full((n, 13, 2), np.nan)
+    lut = label_lut(labels, ids)
+    for t, i in enumerate(ids):
+        if len(i):
+            j = lut[i]
+            ok = j >= 0
+            pos[t, j[ok]] = dets[t][ok]
+    out = dict(labels)
+    head = JOINTS.index("head")
+    for side in ("r_", "l_"):
+        w, h = JOINTS.index(side + "wrist"), JOINTS.index(side + "hip")
+        ok = np.isfinite(pos[:, [head, w, h], 0]).all(axis=1)
+        if ok.sum() < min_frames:
+            continue
+        mw = np.sqrt(np.sum(np.var(pos[ok, w] - pos[ok, head], axis=0)))
+        mh = np.sqrt(np.sum(np.var(pos[ok, h] - pos[ok, head], axis=0)))
+        if mw < WRIST_HIP_RATIO * mh:
+            for k, j in labels.items():
+                if j == w:
+                    out[k] = h
+                elif j == h:
+                    out[k] = w
     return out
 
 

@@ -193,3 +193,24 @@ def test_complete_gives_a_long_track_its_joint_from_a_scrap():
         lengths = np.array([90, scrap[1] - scrap[0]])
         out = label_mod._complete({1: HIP}, dets, ids, lengths, model, 100.0)
         assert out == ({0: HIP} if taken else {1: HIP}), (scrap, out)
+
+
+def test_wrist_hip_check_puts_the_swinging_dot_on_the_wrist():
+    """The labelled right wrist barely moves about the head while the labelled right
+    hip swings: exchanged; the right way round, or with too few common frames, kept."""
+    n = 60
+    t = np.arange(n, dtype=float)
+    head = np.stack([300 + 0 * t, 100 + np.cos(2 * np.pi * t / 15)], 1)
+    swing = head + np.stack(
+        [25 * np.sin(2 * np.pi * t / 30), 150 + 4 * np.cos(2 * np.pi * t / 30)], 1
+    )
+    still = head + np.stack([2 * np.sin(2 * np.pi * t / 30), 160 + 0 * t], 1)
+    ids = _ids([(0, n), (0, n), (0, n)], n)
+    xy = {0: head, 1: swing, 2: still}
+    dets = [np.array([xy[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
+    r_wrist, r_hip = 5, 7
+    wrong = {0: 0, 1: r_hip, 2: r_wrist}
+    right = {0: 0, 1: r_wrist, 2: r_hip}
+    assert label_mod._wrist_hip_check(wrong, dets, ids) == right
+    assert label_mod._wrist_hip_check(right, dets, ids) == right
+    assert label_mod._wrist_hip_check(wrong, dets, ids, min_frames=n + 1) == wrong

@@ -188,3 +188,27 @@ def test_start_walk_stop_keeps_its_labels_off_the_rhythm():
     head, sh = JOINT_INDEX["head"], JOINT_INDEX["r_shoulder"]
     # the head and the near shoulder, a tracklet each from start to stop: never dropped
     assert np.isfinite(P[:, [head, sh], 0]).mean() >= 0.95
+
+
+@pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
+def test_a_wrist_that_moves_less_than_its_hip_is_exchanged_with_it():
+    """CMU 35_01 at 45 deg, depth occlusion, 30 fps, noise seed 0 (the acceptance
+    sweep's video): the template votes gave the right wrist's track the hip and the
+    hip's the wrist (the fitted view is 57.5 deg; the template's hips sit twice the
+    walker's apart), and Cm read 0.459 +- 0.009 for 0.672.  About the head the wrist
+    swings 1.45-4.6x as much as its hip in every CMU walk and thesis walker at 0-135 deg
+    (label._wrist_hip_check): the labels are exchanged back."""
+    raw = gio.read_trajectory(CMU / "35_01.amc")
+    tr = Trajectory.from_array(
+        np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
+    )
+    cam = Camera(azimuth_deg=45, image_size=(640, 480))
+    truth = render_truth(tr, cam, occlusion="depth")
+    frames = render_frames(tr, cam, truth=truth, noise_sd=3.0, seed=0)
+    res = track_frames(frames, tr.fps)
+    P = np.asarray(res.trajectory.positions)
+    for j in ("r_wrist", "r_hip"):
+        k = JOINT_INDEX[j]
+        seen = truth.visible[:, k]
+        good = np.linalg.norm(P[seen, k] - truth.positions[seen, k], axis=-1) < 1.0
+        assert good.mean() >= 0.95, (j, good.mean())
