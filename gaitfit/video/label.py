@@ -1054,6 +1054,63 @@ def _wrist_hip_check(labels, dets, ids, *, min_frames=20):
                     out[k] = h
                 elif j == h:
                     out[k] = w
+    return _hip_pieces(out, dets, ids, head)
+
+
+#: a hip tracklet moving about the head more than this times the other hip's track
+#: is not a hip (:func:`_hip_pieces`)
+HIP_HIP_RATIO = 2.2
+
+
+def _hip_pieces(labels, dets, ids, head, *, min_frames=10, ref_frames=20):
+    """Relabel hip tracklets that move like a wrist.
+
+    The two hips move alike about the head: 1.0-1.76 times each other in every CMU walk
+    and thesis walker at 0-135 deg, while a wrist moves 1.45 times the larger or more.
+    A tracklet labelled as one hip (``min_frames`` frames or more with the head seen)
+    that moves over :data:`HIP_HIP_RATIO` times the other hip's whole track (``ref_frames``
+    or more) is a wrist piece: it takes its side's wrist label where that wrist is free
+    in its frames, else loses its label.  The sweep's 45 deg video of CMU 35_01 with
+    depth occlusion, whose far hip is never in view: the far wrist's first 36 frames had
+    the far hip's label (3.1 times the near hip's motion), and Cm read 0.515 +- 0.011
+    for 0.672."""
+    paths = _tracklet_paths(dets, ids)
+    head_at = {}
+    for k, j in labels.items():
+        if j == head:
+            for t, x in zip(*paths[k], strict=True):
+                head_at[int(t)] = x
+
+    def about_head(ks):
+        rel = [
+            x - head_at[int(t)]
+            for k in ks
+            for t, x in zip(*paths[k], strict=True)
+            if int(t) in head_at
+        ]
+        return np.asarray(rel).reshape(-1, 2)
+
+    out = dict(labels)
+    for side, other in (("r_", "l_"), ("l_", "r_")):
+        h, ho, w = (
+            JOINTS.index(x + y) for x, y in ((side, "hip"), (other, "hip"), (side, "wrist"))
+        )
+        ref = about_head([k for k, j in labels.items() if j == ho])
+        if len(ref) < ref_frames:
+            continue
+        m_ref = np.sqrt(np.sum(np.var(ref, axis=0)))
+        busy_w = {int(t) for k, j in out.items() if j == w for t in paths[k][0]}
+        for k in [k for k, j in labels.items() if j == h]:
+            rel = about_head([k])
+            if len(rel) < min_frames:
+                continue
+            if np.sqrt(np.sum(np.var(rel, axis=0))) > HIP_HIP_RATIO * m_ref:
+                frames_k = {int(t) for t in paths[k][0]}
+                if frames_k & busy_w:
+                    del out[k]
+                else:
+                    out[k] = w
+                    busy_w |= frames_k
     return out
 
 

@@ -214,3 +214,33 @@ def test_wrist_hip_check_puts_the_swinging_dot_on_the_wrist():
     assert label_mod._wrist_hip_check(wrong, dets, ids) == right
     assert label_mod._wrist_hip_check(right, dets, ids) == right
     assert label_mod._wrist_hip_check(wrong, dets, ids, min_frames=n + 1) == wrong
+
+
+def test_a_hip_piece_that_swings_like_a_wrist_takes_the_wrist_label():
+    """The far hip is never seen; a piece of the far wrist carries its label and moves
+    3x the near hip about the head: it takes the free wrist label (or, where the wrist
+    is held in its frames, loses the hip's)."""
+    n = 60
+    t = np.arange(n, dtype=float)
+    head = np.stack([300 + 0 * t, 100 + np.cos(2 * np.pi * t / 15)], 1)
+    near_hip = head + np.stack([3 * np.sin(2 * np.pi * t / 30), 160 + 0 * t], 1)
+    wrist = head + np.stack(
+        [20 * np.sin(2 * np.pi * t / 30), 150 + 3 * np.cos(2 * np.pi * t / 30)], 1
+    )
+    ids = _ids([(0, n), (0, n), (0, 30), (30, n)], n)
+    xy = {0: head, 1: near_hip, 2: wrist, 3: wrist}
+    dets = [np.array([xy[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
+    r_hip, l_hip, l_wrist = 7, 8, 6
+    got = label_mod._wrist_hip_check({0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}, dets, ids)
+    assert got == {0: 0, 1: r_hip, 2: l_wrist, 3: l_wrist}
+    # the wrist held in the piece's frames: the piece loses the hip label
+    ids2 = _ids([(0, n), (0, n), (0, 30), (0, n)], n)
+    xy2 = {0: head, 1: near_hip, 2: wrist, 3: wrist + 1.0}
+    dets2 = [np.array([xy2[k][i] for k in ids2[i]]).reshape(-1, 2) for i in range(n)]
+    got = label_mod._wrist_hip_check({0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}, dets2, ids2)
+    assert got == {0: 0, 1: r_hip, 3: l_wrist}
+    # a hip that moves like the other hip is left alone
+    xy3 = {0: head, 1: near_hip, 2: near_hip + 40.0, 3: wrist}
+    dets3 = [np.array([xy3[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
+    labels = {0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}
+    assert label_mod._wrist_hip_check(labels, dets3, ids, min_frames=10) == labels

@@ -197,7 +197,8 @@ def test_a_wrist_that_moves_less_than_its_hip_is_exchanged_with_it():
     hip's the wrist (the fitted view is 57.5 deg; the template's hips sit twice the
     walker's apart), and Cm read 0.459 +- 0.009 for 0.672.  About the head the wrist
     swings 1.45-4.6x as much as its hip in every CMU walk and thesis walker at 0-135 deg
-    (label._wrist_hip_check): the labels are exchanged back."""
+    (label._wrist_hip_check): the labels are exchanged back.  The far hip, never in
+    view, is then not labelled at all."""
     raw = gio.read_trajectory(CMU / "35_01.amc")
     tr = Trajectory.from_array(
         np.asarray(raw.canonical().positions)[::4], fps=raw.fps / 4, units=raw.units
@@ -207,8 +208,12 @@ def test_a_wrist_that_moves_less_than_its_hip_is_exchanged_with_it():
     frames = render_frames(tr, cam, truth=truth, noise_sd=3.0, seed=0)
     res = track_frames(frames, tr.fps)
     P = np.asarray(res.trajectory.positions)
-    for j in ("r_wrist", "r_hip"):
+    for j in ("r_wrist", "r_hip", "l_wrist"):
         k = JOINT_INDEX[j]
         seen = truth.visible[:, k]
         good = np.linalg.norm(P[seen, k] - truth.positions[seen, k], axis=-1) < 1.0
         assert good.mean() >= 0.95, (j, good.mean())
+    # the far hip is never in view: its label had sat on the far wrist's first 36
+    # frames (3.1x the near hip's motion about the head; label._hip_pieces)
+    assert not truth.visible[:, JOINT_INDEX["l_hip"]].any()
+    assert np.isnan(P[:, JOINT_INDEX["l_hip"], 0]).all()
