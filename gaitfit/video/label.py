@@ -340,6 +340,7 @@ def label(
             max_gap=max(8, int(round(_GAP_CYCLES / f))),
         )
         labels = _wrist_hip_check(labels, dets, ids)
+        labels = _mirror_joins(labels, dets, ids)
         return votes, Tt, phase, labels
 
     (c1, az, phi0, f), other = quarters
@@ -1011,6 +1012,54 @@ def _motion_exchanges(labels, votes, dets, ids, model, *, tie=0.2, clear=0.5, mi
                 for k in B:
                     out[k] = ja
                 by_joint[ja], by_joint[jb] = B, A
+    return out
+
+
+def _mirror_joins(labels, dets, ids, *, max_gap=2, ratio=0.4, max_px=6.0):
+    """Give a piece the mirror joint's label where it plainly runs on into that joint's
+    track and that joint is free in its frames.
+
+    A piece labelled ``X`` whose end (or start), carried on at its last 3 frames'
+    velocity, lands on the first (last) dot of a ``mirror(X)`` track that begins
+    within ``max_gap`` frames after it (ends before it) -- within ``max_px`` and under
+    ``ratio`` times the distance to the nearest ``X`` track begun (ended) there -- is
+    that joint's: its label becomes ``mirror(X)`` where no ``mirror(X)`` tracklet
+    shares its frames and it is no longer than the track it joins.  CMU 35_01 at 30
+    deg, 30 fps, depth occlusion: the right wrist's first 11 frames (its track broke
+    where the dot passed the hip) carried the left wrist's label while the left wrist
+    was hidden."""
+    out = dict(labels)
+    paths = {k: v for k, v in _tracklet_paths(dets, ids).items() if k in out}
+    for k in sorted(paths, key=lambda k: len(paths[k][0])):
+        f, x = paths[k]
+        j = out[k]
+        m = int(MIRROR[j])
+        if m == j:
+            continue
+        for at_end in (True, False):
+            t0 = float(f[-1] if at_end else f[0])
+            p0 = (x[-1] if at_end else x[0]) + (1 if at_end else -1) * _end_velocity(f, x, at_end)
+            best = {}
+            for o, (fo, xo) in paths.items():
+                if o == k or out[o] not in (j, m):
+                    continue
+                gap = (fo[0] - t0) if at_end else (t0 - fo[-1])
+                if not 1 <= gap <= max_gap:
+                    continue
+                d = float(np.linalg.norm((xo[0] if at_end else xo[-1]) - p0))
+                role = "same" if out[o] == j else "mirror"
+                if role not in best or d < best[role][0]:
+                    best[role] = (d, o)
+            if "mirror" not in best:
+                continue
+            d_m, o = best["mirror"]
+            d_s = best["same"][0] if "same" in best else np.inf
+            if not (d_m <= max_px and d_m < ratio * d_s and len(f) <= len(paths[o][0])):
+                continue
+            if any(out[q] == m and _share_frames(paths[q][0], f) for q in paths if q != k):
+                continue
+            out[k] = m
+            break
     return out
 
 

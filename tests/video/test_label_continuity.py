@@ -244,3 +244,27 @@ def test_a_hip_piece_that_swings_like_a_wrist_takes_the_wrist_label():
     dets3 = [np.array([xy3[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
     labels = {0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}
     assert label_mod._wrist_hip_check(labels, dets3, ids, min_frames=10) == labels
+
+
+def test_a_piece_that_runs_on_into_the_mirror_joint_takes_its_label():
+    """CMU 35_01 at 30 deg, 30 fps, depth occlusion: the right wrist's first 11 frames
+    carried the left wrist's label (the left wrist hidden) and ran on into the right
+    wrist's track, while the left wrist's own track began 40 px away."""
+    n = 40
+    t = np.arange(n, dtype=float)
+    r = np.stack([300 + 2.0 * t, 200 + 0 * t], 1)  # one dot moving right, 2 px a frame
+    left = np.stack([260 + 0 * t, 220 + 0 * t], 1)
+    ids = _ids([(0, 11), (11, n), (11, n)], n)
+    xy = {0: r, 1: r, 2: left}
+    dets = [np.array([xy[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
+    r_wrist, l_wrist = 5, 6
+    got = label_mod._mirror_joins({0: l_wrist, 1: r_wrist, 2: l_wrist}, dets, ids)
+    assert got == {0: r_wrist, 1: r_wrist, 2: l_wrist}
+    # the right way round already: left alone
+    ok = {0: r_wrist, 1: r_wrist, 2: l_wrist}
+    assert label_mod._mirror_joins(ok, dets, ids) == ok
+    # the left wrist's track begins as near as the right's: no plain evidence, kept
+    xy2 = {0: r, 1: r - np.array([0.0, 3.0]), 2: r + np.array([0.0, 3.0])}
+    dets2 = [np.array([xy2[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
+    wrong = {0: l_wrist, 1: r_wrist, 2: l_wrist}
+    assert label_mod._mirror_joins(wrong, dets2, ids) == wrong

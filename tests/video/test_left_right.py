@@ -138,7 +138,12 @@ def _template_script():
 @pytest.mark.skipif(not CMU.is_dir(), reason="shared/data/external not present")
 @pytest.mark.parametrize(
     "name,az,occlusion,every",
-    [("35_01.amc", 60, "none", 4), ("02_01.c3d", 30, "depth", 4), ("08_02.bvh", 30, "depth", 1)],
+    [
+        ("35_01.amc", 60, "none", 4),
+        ("02_01.c3d", 30, "depth", 4),
+        ("08_02.bvh", 30, "depth", 1),
+        ("35_01.amc", 30, "depth", 4),
+    ],
 )
 def test_real_walk_labelled_leave_one_out(name, az, occlusion, every):
     """A walk labelled with a real template built *without* it (leave-one-out: the
@@ -147,7 +152,9 @@ def test_real_walk_labelled_leave_one_out(name, az, occlusion, every):
     right hip) was 0.846 right at 60 deg with the thesis template alone.  08_02 at 30
     deg, 120 Hz, depth occlusion was 0.11 right: read from the back quarter, every label
     mirrored (the rhythm 1 % cheaper there; the ankle loop now overrules it), then its
-    knees exchanged by a cubic bridge over a whole cycle (now 0.4 cycle at most)."""
+    knees exchanged by a cubic bridge over a whole cycle (now 0.4 cycle at most).  35_01
+    at 30 deg with depth occlusion was 0.976: the right wrist's first 11 frames carried
+    the hidden left wrist's label (label._mirror_joins)."""
     from gaitfit.video.template import from_coefficients, template3d
 
     mt = _template_script()
