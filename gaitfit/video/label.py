@@ -340,6 +340,7 @@ def label(
             max_gap=max(8, int(round(_GAP_CYCLES / f))),
         )
         labels = _wrist_hip_check(labels, dets, ids)
+        labels = _hip_pieces(labels, dets, ids)
         labels = _mirror_joins(labels, dets, ids)
         return votes, Tt, phase, labels
 
@@ -1030,6 +1031,11 @@ def _mirror_joins(labels, dets, ids, *, max_gap=2, ratio=0.4, max_px=6.0):
     was hidden."""
     out = dict(labels)
     paths = {k: v for k, v in _tracklet_paths(dets, ids).items() if k in out}
+    first: dict[int, list] = {}  # frame -> tracklets starting (ending) there
+    last: dict[int, list] = {}
+    for o, (fo, _) in paths.items():
+        first.setdefault(int(fo[0]), []).append(o)
+        last.setdefault(int(fo[-1]), []).append(o)
     for k in sorted(paths, key=lambda k: len(paths[k][0])):
         f, x = paths[k]
         j = out[k]
@@ -1037,19 +1043,19 @@ def _mirror_joins(labels, dets, ids, *, max_gap=2, ratio=0.4, max_px=6.0):
         if m == j:
             continue
         for at_end in (True, False):
-            t0 = float(f[-1] if at_end else f[0])
+            t0 = int(f[-1] if at_end else f[0])
             p0 = (x[-1] if at_end else x[0]) + (1 if at_end else -1) * _end_velocity(f, x, at_end)
             best = {}
-            for o, (fo, xo) in paths.items():
-                if o == k or out[o] not in (j, m):
-                    continue
-                gap = (fo[0] - t0) if at_end else (t0 - fo[-1])
-                if not 1 <= gap <= max_gap:
-                    continue
-                d = float(np.linalg.norm((xo[0] if at_end else xo[-1]) - p0))
-                role = "same" if out[o] == j else "mirror"
-                if role not in best or d < best[role][0]:
-                    best[role] = (d, o)
+            near = (first if at_end else last).get
+            for gap in range(1, max_gap + 1):
+                for o in near(t0 + gap if at_end else t0 - gap, ()):
+                    if out[o] not in (j, m):
+                        continue
+                    xo = paths[o][1]
+                    d = float(np.linalg.norm((xo[0] if at_end else xo[-1]) - p0))
+                    role = "same" if out[o] == j else "mirror"
+                    if role not in best or d < best[role][0]:
+                        best[role] = (d, o)
             if "mirror" not in best:
                 continue
             d_m, o = best["mirror"]
@@ -1080,14 +1086,7 @@ def _wrist_hip_check(labels, dets, ids, *, min_frames=20):
     50 votes for the wrist's track), the wrist's label then moving 0.53 times the
     hip's; Cm read 0.459 +- 0.009 for 0.672.  Exchanged below :data:`WRIST_HIP_RATIO`,
     over ``min_frames`` frames where the head, the wrist and the hip are all seen."""
-    n = len(ids)
-    pos = np.full((n, 13, 2), np.nan)
-    lut = label_lut(labels, ids)
-    for t, i in enumerate(ids):
-        if len(i):
-            j = lut[i]
-            ok = j >= 0
-            pos[t, j[ok]] = dets[t][ok]
+    pos = _joint_positions(labels, dets, ids)
     out = dict(labels)
     head = JOINTS.index("head")
     for side in ("r_", "l_"):
@@ -1095,15 +1094,32 @@ def _wrist_hip_check(labels, dets, ids, *, min_frames=20):
         ok = np.isfinite(pos[:, [head, w, h], 0]).all(axis=1)
         if ok.sum() < min_frames:
             continue
-        mw = np.sqrt(np.sum(np.var(pos[ok, w] - pos[ok, head], axis=0)))
-        mh = np.sqrt(np.sum(np.var(pos[ok, h] - pos[ok, head], axis=0)))
-        if mw < WRIST_HIP_RATIO * mh:
+        if _spread(pos[ok, w] - pos[ok, head]) < WRIST_HIP_RATIO * _spread(
+            pos[ok, h] - pos[ok, head]
+        ):
             for k, j in labels.items():
                 if j == w:
                     out[k] = h
                 elif j == h:
                     out[k] = w
-    return _hip_pieces(out, dets, ids, head)
+    return out
+
+
+def _joint_positions(labels, dets, ids) -> np.ndarray:
+    """``(frames, 13, 2)`` px: each joint's labelled dot per frame (NaN: none)."""
+    pos = np.full((len(ids), 13, 2), np.nan)
+    lut = label_lut(labels, ids)
+    for t, i in enumerate(ids):
+        if len(i):
+            j = lut[i]
+            ok = j >= 0
+            pos[t, j[ok]] = dets[t][ok]
+    return pos
+
+
+def _spread(rel) -> float:
+    """RMS distance (px) of points ``(n, 2)`` from their mean: a dot's image motion."""
+    return float(np.sqrt(np.sum(np.var(rel, axis=0))))
 
 
 #: a hip tracklet moving about the head more than this times the other hip's track
@@ -1111,7 +1127,7 @@ def _wrist_hip_check(labels, dets, ids, *, min_frames=20):
 HIP_HIP_RATIO = 2.2
 
 
-def _hip_pieces(labels, dets, ids, head, *, min_frames=10, ref_frames=20):
+def _hip_pieces(labels, dets, ids, *, min_frames=10, ref_frames=20):
     """Relabel hip tracklets that move like a wrist.
 
     The two hips move alike about the head: 1.0-1.76 times each other in every CMU walk
@@ -1124,20 +1140,12 @@ def _hip_pieces(labels, dets, ids, head, *, min_frames=10, ref_frames=20):
     the far hip's label (3.1 times the near hip's motion), and Cm read 0.515 +- 0.011
     for 0.672."""
     paths = _tracklet_paths(dets, ids)
-    head_at = {}
-    for k, j in labels.items():
-        if j == head:
-            for t, x in zip(*paths[k], strict=True):
-                head_at[int(t)] = x
+    head = _joint_positions(labels, dets, ids)[:, JOINTS.index("head")]
 
     def about_head(ks):
-        rel = [
-            x - head_at[int(t)]
-            for k in ks
-            for t, x in zip(*paths[k], strict=True)
-            if int(t) in head_at
-        ]
-        return np.asarray(rel).reshape(-1, 2)
+        rel = [x - head[f] for k in ks for f, x in (paths[k],)]
+        rel = np.concatenate(rel) if rel else np.zeros((0, 2))
+        return rel[np.isfinite(rel[:, 0])]
 
     out = dict(labels)
     for side, other in (("r_", "l_"), ("l_", "r_")):
@@ -1147,13 +1155,11 @@ def _hip_pieces(labels, dets, ids, head, *, min_frames=10, ref_frames=20):
         ref = about_head([k for k, j in labels.items() if j == ho])
         if len(ref) < ref_frames:
             continue
-        m_ref = np.sqrt(np.sum(np.var(ref, axis=0)))
+        m_ref = _spread(ref)
         busy_w = {int(t) for k, j in out.items() if j == w for t in paths[k][0]}
         for k in [k for k, j in labels.items() if j == h]:
             rel = about_head([k])
-            if len(rel) < min_frames:
-                continue
-            if np.sqrt(np.sum(np.var(rel, axis=0))) > HIP_HIP_RATIO * m_ref:
+            if len(rel) >= min_frames and _spread(rel) > HIP_HIP_RATIO * m_ref:
                 frames_k = {int(t) for t in paths[k][0]}
                 if frames_k & busy_w:
                     del out[k]

@@ -231,19 +231,19 @@ def test_a_hip_piece_that_swings_like_a_wrist_takes_the_wrist_label():
     xy = {0: head, 1: near_hip, 2: wrist, 3: wrist}
     dets = [np.array([xy[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
     r_hip, l_hip, l_wrist = 7, 8, 6
-    got = label_mod._wrist_hip_check({0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}, dets, ids)
+    got = label_mod._hip_pieces({0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}, dets, ids)
     assert got == {0: 0, 1: r_hip, 2: l_wrist, 3: l_wrist}
     # the wrist held in the piece's frames: the piece loses the hip label
     ids2 = _ids([(0, n), (0, n), (0, 30), (0, n)], n)
     xy2 = {0: head, 1: near_hip, 2: wrist, 3: wrist + 1.0}
     dets2 = [np.array([xy2[k][i] for k in ids2[i]]).reshape(-1, 2) for i in range(n)]
-    got = label_mod._wrist_hip_check({0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}, dets2, ids2)
+    got = label_mod._hip_pieces({0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}, dets2, ids2)
     assert got == {0: 0, 1: r_hip, 3: l_wrist}
     # a hip that moves like the other hip is left alone
     xy3 = {0: head, 1: near_hip, 2: near_hip + 40.0, 3: wrist}
     dets3 = [np.array([xy3[k][i] for k in ids[i]]).reshape(-1, 2) for i in range(n)]
     labels = {0: 0, 1: r_hip, 2: l_hip, 3: l_wrist}
-    assert label_mod._wrist_hip_check(labels, dets3, ids, min_frames=10) == labels
+    assert label_mod._hip_pieces(labels, dets3, ids, min_frames=10) == labels
 
 
 def test_a_piece_that_runs_on_into_the_mirror_joint_takes_its_label():
