@@ -197,12 +197,12 @@ def _multistart(pb: Problem, opts: FitOptions, refine_steps=None) -> tuple[int, 
     runs = [screened[key] for key in keys]
     order = sorted(range(len(runs)), key=lambda k: (runs[k].cost, k))[:N_REFINED]
     refined, done = [], {}
-    lead = dataclasses.replace(opts, max_steps=min(int(opts.max_steps), RUNNER_UP_STEPS))
+    capped = dataclasses.replace(opts, max_steps=min(int(opts.max_steps), RUNNER_UP_STEPS))
     for i, k in enumerate(order):
         if keys[k] not in done:
             # the runners-up get RUNNER_UP_STEPS, and go on only while ahead of the
             # best refined so far
-            r2 = solve_robust(runs[k].theta, pb.data, pb.prior, lead if i else opts, opts.robust)
+            r2 = solve_robust(runs[k].theta, pb.data, pb.prior, capped if i else opts, opts.robust)
             if i and not r2.converged and int(opts.max_steps) > RUNNER_UP_STEPS:
                 best = min(_total_cost(r, pb) for _, r in refined)
                 if _total_cost(r2, pb) < best:
@@ -406,7 +406,7 @@ def fit(
         run_f, pb_f = _population_refit(run_f._replace(steps=run.steps + run_f.steps), pb_f, opts)
         if flexible_wins(run, run_f, pb):
             run, pb, model_2d = run_f, pb_f, "flexible"
-    if model_2d == "thesis" and not run.converged and run.steps < opts.max_steps:
+    if model_2d == "thesis" and not run.converged:  # the capped thesis refine, finished
         r2 = solve_robust(to_jnp(run.theta), pb.data, pb.prior, opts, opts.robust)
         run = r2._replace(steps=run.steps + r2.steps)
     run = _fix_view(run, pb)
