@@ -210,6 +210,9 @@ def result_json(result, input_name: str | None = None) -> dict:
         d["fit"]["azimuth_deg"] = result.extra.get("azimuth_deg")
         d["fit"]["elevation_deg"] = result.extra.get("elevation_deg")
         d["fit"]["model"] = result.extra.get("model_2d")
+        # the stderr includes the one-view model error of a real walker
+        # (gaitfit.fitting.model_error)
+        d["fit"]["model_error"] = bool(result.extra.get("model_error", False))
     d["warnings"] = warning_texts(result)
     return d
 

@@ -21,6 +21,7 @@ from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
 from .diagnostics import DegenerateView, Spikes, SteadyWindow, WeakRatio
 from .forward import FLEX_KEYS, with_flex
+from .model_error import flat_stderr, widen
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
 from .problem import FitData, FitOptions, FitResult, Prior, plain_residuals
@@ -383,9 +384,12 @@ def fit(
     # within the cap: their fits are unchanged)
     k_best, run = _multistart(pb, opts, refine_steps=THESIS_STEPS if model_2d else None)
     run, pb = _population_refit(run, pb, opts)
+    # the first stage's misfit is correlated in time: the model does not follow this
+    # walker (real gait), and one view leaves a model error (.model_error)
+    real_gait = traj.dim == 2 and _lag1(run, pb) > RHO_FLEXIBLE
     # the flexible stage only where the thesis model leaves time-correlated misfit (the
     # first test of flexible_wins): thesis walkers pay nothing for it
-    if model_2d and _lag1(run, pb) > RHO_FLEXIBLE:
+    if model_2d and real_gait:
         flex_opts = dataclasses.replace(opts, population_prior=True)
         pb_f = build_problem(
             traj,
@@ -432,9 +436,15 @@ def fit(
         extra["elevation_deg"] = float(run.theta["el"])
         extra["view_fixed"] = pb.prior.view is not None
         extra["model_2d"] = model_2d or ("flexible" if opts.population_prior else "thesis")
+        # the statistical stderr, and the model error of a real walker added to it
+        extra["stderr_statistical"] = flat_stderr(indices)
+        extra["model_error"] = bool(real_gait)
+        if real_gait:
+            indices = widen(indices)
+        kept = indices
         indices, diags = _degenerate(az, indices, diags)
-        if indices is not a.indices:  # the values withheld, for validation scripts
-            extra["withheld"] = {"torsion_ratio": a.indices["torsion_ratio"]}
+        if indices is not kept:  # the values withheld, for validation scripts
+            extra["withheld"] = {"torsion_ratio": kept["torsion_ratio"]}
     return FitResult(
         params=eqx.tree_at(lambda w: w.torso_length, a.walker, jnp.asarray(1.0)),
         indices=indices,

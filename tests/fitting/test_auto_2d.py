@@ -160,3 +160,61 @@ def test_a_weak_hip_yaw_in_2d_reports_the_ratio_with_its_stderr_and_says_so():
     assert hy["stderr"] > hy["value"] > 0  # the premise: not resolved from zero
     assert abs(hy["value"] - 0.2) < 2 * hy["stderr"]
     assert any(isinstance(d, WeakRatio) for d in res.diagnostics)
+
+
+def test_a_thesis_walker_keeps_its_statistical_stderr():
+    """White residuals: no model error is added (``fit.model_error`` false), the stderr
+    is the fit's own."""
+    t3 = synthesize(pattern("1.10-4.00"), fps=30.0, cycles=3.0).canonical()
+    res = fit(_image(t3, 45.0, noise=0.5, seed=3))
+    assert res.extra["model_error"] is False
+    stat = res.extra["stderr_statistical"]
+    assert res.indices["cm"]["stderr"] == stat["cm"]
+    assert res.indices["hip_rotation_deg"]["y"]["stderr"] == stat["hip_rotation_deg.y"]
+
+
+def test_widen_adds_the_model_error_in_quadrature():
+    from gaitfit.fitting.model_error import widen
+
+    e = lambda v, s: {"value": v, "stderr": s}  # noqa: E731
+    ind = {
+        "cm": e(0.6, 0.003),
+        "shoulder_hip_ratio": e(None, None),
+        "period_s": e(1.1, 0.004),
+        "torsion_ratio": e(0.5, 0.1),
+        "shoulder_rotation_deg": {"x": e(1.0, 0.3), "y": e(3.0, 0.4), "z": e(2.0, None)},
+        "hip_rotation_deg": {"x": e(1.0, 0.3), "y": e(6.0, 0.8), "z": e(None, None)},
+    }
+    out = widen(ind, {"cm": 0.004, "hip_rotation_deg.y": 0.6, "torsion_ratio_rel": 0.2})
+    assert out["cm"]["stderr"] == pytest.approx(0.005)  # 3-4-5
+    assert out["hip_rotation_deg"]["y"]["stderr"] == pytest.approx(1.0)
+    assert out["torsion_ratio"]["stderr"] == pytest.approx(np.hypot(0.1, 0.2 * 0.5))
+    assert out["period_s"] == ind["period_s"]  # no sigma given: unchanged
+    assert out["shoulder_hip_ratio"] == {"value": None, "stderr": None}  # withheld stays
+    assert out["shoulder_rotation_deg"]["z"] == {"value": 2.0, "stderr": None}
+    assert ind["cm"]["stderr"] == 0.003  # the input is not changed
+
+
+@needs_data
+def test_a_strangers_real_walk_gets_the_model_error():
+    """08_02 at 45 deg (exact projection, 1 px, view given), the population prior built
+    without it: its hip line is 7 deg off square (docs/conventions.md), which one view
+    cannot see.  The statistical stderr put the 3D Cm 5.7 stderr away; with the model
+    error (calibrated on the other walks, scripts/make_model_error.py) it lies within 2;
+    so does the hip yaw (2.2 -> 1.4)."""
+    from gaitfit.direct import direct_indices
+
+    t3 = _cmu("08_02.bvh")
+    ref = direct_indices(t3)
+    opts = FitOptions(population_exclude=("08_02",))
+    res = fit(_image(t3, 45.0, noise=1.0), azimuth_deg=45.0, elevation_deg=0.0, options=opts)
+    assert res.extra["model_error"] is True
+    stat = res.extra["stderr_statistical"]
+    for path in ("cm", "hip_rotation_deg.y"):
+        top, _, ax = path.partition(".")
+        got = res.indices[top][ax] if ax else res.indices[top]
+        truth = ref[top][ax]["value"] if ax else ref[top]["value"]
+        err = abs(got["value"] - truth)
+        assert got["stderr"] > stat[path]
+        assert err < 2 * got["stderr"], path
+    assert abs(res.indices["cm"]["value"] - ref["cm"]["value"]) > 3 * stat["cm"]

@@ -180,6 +180,7 @@ def test_result_json_schema_and_value_stderr_format():
         "azimuth_deg": 44.0,
         "elevation_deg": 1.0,
         "model": None,  # 2D: "thesis" / "flexible" as fit() chose (none in this extra)
+        "model_error": False,  # 2D: the stderr includes the real walker's model error
     }
     assert d["warnings"] == ["the optimiser stopped before converging"]
     assert fr.warnings == d["warnings"] and fr.to_json("x.csv") == d  # the conveniences
