@@ -7,11 +7,13 @@ error), and fitted in 2D with the view given and with it fitted, **leaving the w
 of the population prior** (as for a stranger's video).  Each index is compared with
 the walk's direct 3D measure (:func:`gaitfit.direct.direct_indices`).  Over the views
 where the fit adds the model error (``extra["model_error"]``: the thesis stage's
-residuals correlated in time) the model error of an index is
+residuals correlated in time) the model error of an index, apart for the view given and
+fitted, is fitted as
 
-    sigma^2 = max(0, mean(error^2 - stderr_fit^2 - stderr_direct^2))
+    error^2 - stderr_fit^2 - stderr_direct^2 = c0^2 + c1^2 cot^2(azimuth)
 
-with ``stderr_fit`` the fit's statistical stderr (``extra["stderr_statistical"]``).
+(non-negative least squares), with ``stderr_fit`` the fit's statistical stderr
+(``extra["stderr_statistical"]``).
 The script also reports the leave-one-walker-out check of the calibration itself: sigma
 from five walks, the sixth walk's +-1 and +-2 stderr coverage with it.
 
@@ -90,28 +92,46 @@ def walk_rows(name: str) -> list[dict]:
     return rows
 
 
-def sigma_of(rows, paths) -> dict:
-    """Method-of-moments model error of each index over ``rows`` (model error added);
-    the torsion ratio's relative to the direct ratio (``torsion_ratio_rel``)."""
+def _cot(az_deg: float) -> float:
+    return abs(np.cos(np.radians(az_deg))) / max(abs(np.sin(np.radians(az_deg))), 1e-6)
+
+
+def terms_of(rows, paths) -> dict:
+    """The model error's terms ``{"given"|"fitted": {path: (c0, c1)}}`` over ``rows``
+    (model error added): ``error^2 - stderr_fit^2 - stderr_direct^2 = c0^2 + c1^2
+    cot^2 a``, non-negative least squares (``scipy.optimize.nnls``) per index and view
+    kind; the torsion ratio's relative to the direct ratio (``torsion_ratio_rel``)."""
+    from scipy.optimize import nnls
+
     out = {}
-    for path in (*paths, "torsion_ratio"):
-        x = []
-        for r in rows:
-            e = r[path]
-            if not r["model_error"] or None in (e["value"], e["stderr"], e["direct"]):
-                continue
-            scale = abs(e["direct"]) if path == "torsion_ratio" else 1.0
-            if scale > 0:
-                dse = e["direct_se"] or 0.0
-                x.append(((e["value"] - e["direct"]) ** 2 - e["stderr"] ** 2 - dse**2) / scale**2)
-        key = "torsion_ratio_rel" if path == "torsion_ratio" else path
-        out[key] = float(np.sqrt(max(np.mean(x), 0.0))) if x else 0.0
+    for view in ("given", "fitted"):
+        out[view] = {}
+        for path in (*paths, "torsion_ratio"):
+            X, y = [], []
+            for r in rows:
+                e = r[path]
+                if r["known"] != (view == "given") or not r["model_error"]:
+                    continue
+                if None in (e["value"], e["stderr"], e["direct"]):
+                    continue
+                scale = abs(e["direct"]) if path == "torsion_ratio" else 1.0
+                if scale > 0:
+                    dse = e["direct_se"] or 0.0
+                    d2 = (e["value"] - e["direct"]) ** 2 - e["stderr"] ** 2 - dse**2
+                    X.append([1.0, _cot(r["azimuth"]) ** 2])
+                    y.append(d2 / scale**2)
+            key = "torsion_ratio_rel" if path == "torsion_ratio" else path
+            if len(y) >= 2:
+                c2 = nnls(np.asarray(X), np.asarray(y))[0]
+                out[view][key] = [float(np.sqrt(c2[0])), float(np.sqrt(c2[1]))]
+            else:
+                out[view][key] = [0.0, 0.0]
     return out
 
 
-def coverage(rows, sigma, paths) -> dict:
+def coverage(rows, terms, paths) -> dict:
     """+-1 and +-2 stderr coverage (model error added) of each index over ``rows``."""
-    from gaitfit.fitting.model_error import widen
+    from gaitfit.fitting.model_error import sigma_at, widen
 
     out = {}
     for path in (*paths, "torsion_ratio"):
@@ -120,20 +140,16 @@ def coverage(rows, sigma, paths) -> dict:
             e = r[path]
             if e["value"] is None or e["stderr"] is None or e["direct"] is None:
                 continue
-            if r["model_error"]:
-                tr = r["torsion_ratio"]
-                ind = {
-                    "torsion_ratio": {"value": tr["value"], "stderr": tr["stderr"]},
-                    **{p: {} for p in ("shoulder_rotation_deg", "hip_rotation_deg")},
-                }
-                for p in paths:
+            if r["model_error"] and terms:
+                ind = {p: {} for p in ("shoulder_rotation_deg", "hip_rotation_deg")}
+                for p in (*paths, "torsion_ratio"):
                     top, _, ax = p.partition(".")
                     entry = {"value": r[p]["value"], "stderr": r[p]["stderr"]}
                     if ax:
                         ind[top][ax] = entry
                     else:
                         ind[top] = entry
-                wide = widen(ind, sigma)
+                wide = widen(ind, sigma_at(r["azimuth"], r["known"], terms))
                 se = _get(wide, path)["stderr"]
             else:
                 se = e["stderr"]
@@ -157,12 +173,12 @@ def build(jobs: int, rows_file=None) -> dict:
             rows = [r for rs in ex.map(walk_rows, WALKS) for r in rs]
         if rows_file is not None:
             Path(rows_file).write_text(json.dumps(rows))
-    sigma = sigma_of(rows, INDEX_PATHS)
+    terms = terms_of(rows, INDEX_PATHS)
     walks = sorted({r["walk"] for r in rows})
     loo = {}
     for w in walks:
-        s5 = sigma_of([r for r in rows if r["walk"] != w], INDEX_PATHS)
-        loo[w] = coverage([r for r in rows if r["walk"] == w], s5, INDEX_PATHS)
+        t5 = terms_of([r for r in rows if r["walk"] != w], INDEX_PATHS)
+        loo[w] = coverage([r for r in rows if r["walk"] == w], t5, INDEX_PATHS)
     pooled = {}
     for path in (*INDEX_PATHS, "torsion_ratio"):
         n = sum(loo[w][path]["n"] for w in walks)
@@ -180,7 +196,8 @@ def build(jobs: int, rows_file=None) -> dict:
         + ", ".join(WALKS)
         + f" at azimuths {list(AZIMUTHS)} deg, {NOISE_PX} px noise, every {STRIDE}th frame, "
         "view given and fitted; scripts/make_model_error.py",
-        "sigma": sigma,
+        "model": "sigma^2 = c0^2 + (c1 cot(azimuth))^2, terms [c0, c1] per index and view",
+        "terms": terms,
         "rows": len(rows),
         "rows_with_model_error": int(sum(r["model_error"] for r in rows)),
         "coverage_statistical_only": raw,
@@ -195,7 +212,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rows", help="keep the fits' rows in this JSON file (reused if there)")
     a = ap.parse_args(argv)
     new = build(max(1, a.jobs), a.rows)
-    print(json.dumps({k: new[k] for k in ("sigma", "rows", "rows_with_model_error")}, indent=1))
+    print(json.dumps({k: new[k] for k in ("terms", "rows", "rows_with_model_error")}))
     for name in ("coverage_statistical_only", "coverage_leave_one_walker_out"):
         print(name)
         for path, c in new[name].items():
@@ -204,11 +221,12 @@ def main(argv=None) -> int:
             else:
                 print(f"  {path:26s} +-1 se {c['cover1']:.2f}  +-2 se {c['cover2']:.2f}")
     if a.check:
-        old = json.loads(OUT.read_text())["sigma"]
+        old = json.loads(OUT.read_text())["terms"]
         bad = [
-            p
-            for p, v in new["sigma"].items()
-            if not abs(v - old.get(p, 0.0)) <= 0.1 * max(abs(old.get(p, 0.0)), 1e-12)
+            (view, p)
+            for view, t in new["terms"].items()
+            for p, c in t.items()
+            if not np.allclose(c, old[view][p], rtol=0.1, atol=1e-3 * max(1.0, max(old[view][p])))
         ]
         if bad:
             print("differs from the file:", bad)

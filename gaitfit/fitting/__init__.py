@@ -17,7 +17,8 @@ Modules (data flow): :mod:`.problem` (containers, ``z`` layout) -> :mod:`.start`
 :mod:`.window` (data-driven start) -> :mod:`.forward` (model in fit coordinates) ->
 :mod:`.objective` (residuals, priors) -> :mod:`.normal` (folded normal equations) ->
 :mod:`.solver` (LM) -> :mod:`.uncertainty` (covariance, indices, flags) ->
-:mod:`.driver` (:func:`fit`).
+:mod:`.model_error` (a real walker's one-view model error, 2D) -> :mod:`.driver`
+(:func:`fit`).
 """
 
 from . import diagnostics as diagnostics

@@ -21,7 +21,7 @@ from ..core.trajectory import Trajectory
 from ..errors import GaitfitError
 from .diagnostics import DegenerateView, Spikes, SteadyWindow, WeakRatio
 from .forward import FLEX_KEYS, with_flex
-from .model_error import flat_stderr, widen
+from .model_error import flat_stderr, sigma_at, widen
 from .objective import make_prior
 from .population import POP_SIGMA, load_population, population_stats
 from .problem import FitData, FitOptions, FitResult, Prior, plain_residuals
@@ -440,7 +440,8 @@ def fit(
         extra["stderr_statistical"] = flat_stderr(indices)
         extra["model_error"] = bool(real_gait)
         if real_gait:
-            indices = widen(indices)
+            given = pb.prior.view is not None and float(pb.prior.view[0, 1]) > 0
+            indices = widen(indices, sigma_at(az, given))
         kept = indices
         indices, diags = _degenerate(az, indices, diags)
         if indices is not kept:  # the values withheld, for validation scripts

@@ -196,25 +196,42 @@ def test_widen_adds_the_model_error_in_quadrature():
 
 
 @needs_data
-def test_a_strangers_real_walk_gets_the_model_error():
-    """08_02 at 45 deg (exact projection, 1 px, view given), the population prior built
-    without it: its hip line is 7 deg off square (docs/conventions.md), which one view
-    cannot see.  The statistical stderr put the 3D Cm 5.7 stderr away; with the model
-    error (calibrated on the other walks, scripts/make_model_error.py) it lies within 2;
-    so does the hip yaw (2.2 -> 1.4)."""
+@pytest.mark.parametrize(
+    "az, given, path",
+    [(150.0, True, "cm"), (45.0, False, "hip_rotation_deg.y")],
+)
+def test_a_strangers_real_walk_gets_the_model_error(az, given, path):
+    """02_01 (exact projection, 1 px), the population prior built without it: its
+    shoulder line is 5 deg off square (docs/conventions.md), which one view cannot see.
+    At 150 deg, view given, the statistical stderr put the 3D Cm 2.7 stderr away; with
+    the view fitted at 45 deg, the hip yaw 4.8.  With the model error (``cot a`` for the
+    widths, a constant for a fitted view's yaws; scripts/make_model_error.py) both lie
+    within 2."""
     from gaitfit.direct import direct_indices
 
-    t3 = _cmu("08_02.bvh")
+    t3 = _cmu("02_01.c3d")
     ref = direct_indices(t3)
-    opts = FitOptions(population_exclude=("08_02",))
-    res = fit(_image(t3, 45.0, noise=1.0), azimuth_deg=45.0, elevation_deg=0.0, options=opts)
+    opts = FitOptions(population_exclude=("02_01",))
+    kw = {"azimuth_deg": az, "elevation_deg": 0.0} if given else {"azimuth_hint": az}
+    res = fit(_image(t3, az, noise=1.0), options=opts, **kw)
     assert res.extra["model_error"] is True
-    stat = res.extra["stderr_statistical"]
-    for path in ("cm", "hip_rotation_deg.y"):
-        top, _, ax = path.partition(".")
-        got = res.indices[top][ax] if ax else res.indices[top]
-        truth = ref[top][ax]["value"] if ax else ref[top]["value"]
-        err = abs(got["value"] - truth)
-        assert got["stderr"] > stat[path]
-        assert err < 2 * got["stderr"], path
-    assert abs(res.indices["cm"]["value"] - ref["cm"]["value"]) > 3 * stat["cm"]
+    stat = res.extra["stderr_statistical"][path]
+    top, _, ax = path.partition(".")
+    got = res.indices[top][ax] if ax else res.indices[top]
+    truth = ref[top][ax]["value"] if ax else ref[top]["value"]
+    err = abs(got["value"] - truth)
+    assert err > 2.5 * stat  # the statistical stderr alone: confidently wrong
+    assert got["stderr"] > stat and err < 2 * got["stderr"]
+
+
+def test_model_error_terms_follow_the_width_law():
+    """The Cm term grows as cot(azimuth) (a line off square widens by psi_0 cot a), and
+    a given view adds nothing to the yaws."""
+    from gaitfit.fitting.model_error import sigma_at
+
+    s30, s45, s60 = (sigma_at(a, True)["cm"] for a in (30.0, 45.0, 60.0))
+    assert s30 / s45 == pytest.approx(np.sqrt(3.0), rel=1e-6) and s60 < s45 < s30
+    assert sigma_at(45.0, True)["hip_rotation_deg.y"] == 0.0
+    assert sigma_at(45.0, False)["hip_rotation_deg.y"] > 1.0
+    a, b = sigma_at(-135.0, False), sigma_at(45.0, False)  # |cot|: the four quadrants
+    assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-12) for k in a)
