@@ -300,6 +300,11 @@ def format_table(results: list[dict]) -> str:
             f"   fit: converged={f['converged']} rms={f['rms_residual']:.3g} {f['units']} "
             f"frames={f['frames']} iterations={f['iterations']}"
         )
+        if f.get("model_error"):
+            lines.append(
+                "   stderr: includes the model error of a real walker seen in one view "
+                "(docs/conventions.md)"
+            )
         for w in r.get("warnings", []):
             lines.append(f"   warning: {w}")
     return "\n".join(lines)

@@ -235,3 +235,18 @@ def test_model_error_terms_follow_the_width_law():
     assert sigma_at(45.0, False)["hip_rotation_deg.y"] > 1.0
     a, b = sigma_at(-135.0, False), sigma_at(45.0, False)  # |cot|: the four quadrants
     assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-12) for k in a)
+
+
+def test_the_table_says_when_the_stderr_includes_the_model_error():
+    from gaitfit.app.analyze import format_table
+
+    e = {"value": 0.6, "stderr": 0.01}
+    rot = {a: e for a in "xyz"}
+    r = {"input": "walk.mp4", "cm": e, "torsion_ratio": e, "shoulder_hip_ratio": e,
+         "period_s": e, "cutting_torsion_deg": e, "shoulder_rotation_deg": rot,
+         "hip_rotation_deg": rot, "warnings": [],
+         "fit": {"converged": True, "rms_residual": 0.2, "units": "px", "frames": 86,
+                 "iterations": 40, "model_error": True}}  # fmt: skip
+    assert "model error of a real walker" in format_table([r])
+    r["fit"]["model_error"] = False
+    assert "model error" not in format_table([r])
