@@ -42,12 +42,6 @@ NOISE_PX = 1.0
 STRIDE = 4
 
 
-def _get(d, path):
-    for p in path.split("."):
-        d = d[p]
-    return d
-
-
 def walk_rows(name: str) -> list[dict]:
     """Every view's fit of one walk (population prior without it) against direct."""
     from gaitfit import runtime
@@ -59,7 +53,7 @@ def walk_rows(name: str) -> list[dict]:
     from gaitfit.core.trajectory import Trajectory
     from gaitfit.direct import direct_indices
     from gaitfit.fitting import FitOptions, fit
-    from gaitfit.fitting.model_error import INDEX_PATHS
+    from gaitfit.fitting.model_error import INDEX_PATHS, entry_at
     from gaitfit.io import read_trajectory
     from gaitfit.model.camera import Camera
     from gaitfit.video.render import render_truth
@@ -84,7 +78,7 @@ def walk_rows(name: str) -> list[dict]:
             row["model_error"] = bool(res.extra["model_error"])
             stat = res.extra["stderr_statistical"]
             for path in (*INDEX_PATHS, "torsion_ratio"):
-                v, d = _get(res.indices, path), _get(ref, path)
+                v, d = entry_at(res.indices, path), entry_at(ref, path)
                 row[path] = dict(
                     value=v["value"], stderr=stat[path], direct=d["value"], direct_se=d["stderr"]
                 )
@@ -131,7 +125,7 @@ def terms_of(rows, paths) -> dict:
 
 def coverage(rows, terms, paths) -> dict:
     """+-1 and +-2 stderr coverage (model error added) of each index over ``rows``."""
-    from gaitfit.fitting.model_error import sigma_at, widen
+    from gaitfit.fitting.model_error import entry_at, sigma_at, widen
 
     out = {}
     for path in (*paths, "torsion_ratio"):
@@ -150,7 +144,7 @@ def coverage(rows, terms, paths) -> dict:
                     else:
                         ind[top] = entry
                 wide = widen(ind, sigma_at(r["azimuth"], r["known"], terms))
-                se = _get(wide, path)["stderr"]
+                se = entry_at(wide, path)["stderr"]
             else:
                 se = e["stderr"]
             se = float(np.hypot(se, e["direct_se"] or 0.0))

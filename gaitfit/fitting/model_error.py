@@ -35,7 +35,7 @@ import json
 import math
 from importlib import resources
 
-__all__ = ["INDEX_PATHS", "load_terms", "sigma_at", "widen", "flat_stderr"]
+__all__ = ["INDEX_PATHS", "load_terms", "sigma_at", "widen", "flat_stderr", "entry_at"]
 
 #: the indices with a calibrated model error: top-level names, or ``part.axis``
 INDEX_PATHS = (
@@ -68,7 +68,9 @@ def sigma_at(azimuth_deg: float, view_given: bool, terms: dict | None = None) ->
     }
 
 
-def _get(indices: dict, path: str) -> dict:
+def entry_at(indices: dict, path: str) -> dict:
+    """The index entry at ``path`` (``"cm"``, ``"hip_rotation_deg.y"``) of an indices dict
+    (a fit's, or :func:`gaitfit.direct.direct_indices`'s)."""
     node = indices
     for part in path.split("."):
         node = node[part]
@@ -78,7 +80,7 @@ def _get(indices: dict, path: str) -> dict:
 def flat_stderr(indices: dict) -> dict:
     """``{path: stderr}`` of :data:`INDEX_PATHS` and ``torsion_ratio`` (``None`` where
     withheld): the statistical stderr, kept in the result's ``extra`` for calibration."""
-    return {p: _get(indices, p)["stderr"] for p in (*INDEX_PATHS, "torsion_ratio")}
+    return {p: entry_at(indices, p)["stderr"] for p in (*INDEX_PATHS, "torsion_ratio")}
 
 
 def widen(indices: dict, sigma: dict) -> dict:
@@ -93,7 +95,7 @@ def widen(indices: dict, sigma: dict) -> dict:
             entry["stderr"] = float(math.hypot(float(entry["stderr"]), extra))
 
     for path in INDEX_PATHS:
-        add(_get(out, path), sigma.get(path, 0.0))
+        add(entry_at(out, path), sigma.get(path, 0.0))
     tr = out["torsion_ratio"]
     if tr.get("value") is not None:
         add(tr, abs(float(tr["value"])) * sigma.get("torsion_ratio_rel", 0.0))

@@ -208,6 +208,7 @@ def test_a_strangers_real_walk_gets_the_model_error(az, given, path):
     widths, a constant for a fitted view's yaws; scripts/make_model_error.py) both lie
     within 2."""
     from gaitfit.direct import direct_indices
+    from gaitfit.fitting.model_error import entry_at
 
     t3 = _cmu("02_01.c3d")
     ref = direct_indices(t3)
@@ -216,9 +217,7 @@ def test_a_strangers_real_walk_gets_the_model_error(az, given, path):
     res = fit(_image(t3, az, noise=1.0), options=opts, **kw)
     assert res.extra["model_error"] is True
     stat = res.extra["stderr_statistical"][path]
-    top, _, ax = path.partition(".")
-    got = res.indices[top][ax] if ax else res.indices[top]
-    truth = ref[top][ax]["value"] if ax else ref[top]["value"]
+    got, truth = entry_at(res.indices, path), entry_at(ref, path)["value"]
     err = abs(got["value"] - truth)
     assert err > 2.5 * stat  # the statistical stderr alone: confidently wrong
     assert got["stderr"] > stat and err < 2 * got["stderr"]
